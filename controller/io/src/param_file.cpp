@@ -26,8 +26,8 @@ ParamFileContent ParamsFromJson(const nlohmann::json& doc, bool require_hash) {
     const auto& h = doc["schema_hash"];
     if (!h.is_string() || h.get<std::string>() != SchemaHashHex()) {
       throw std::runtime_error("parameter file: schema_hash " + h.dump() +
-                               " does not match this build's parameter table (" +
-                               SchemaHashHex() + ")");
+                               " does not match this build's parameter table (" + SchemaHashHex() +
+                               ")");
     }
   } else if (require_hash) {
     throw std::runtime_error("parameter file: missing \"schema_hash\"");
@@ -48,8 +48,7 @@ ParamFileContent ParamsFromJson(const nlohmann::json& doc, bool require_hash) {
       const auto& s = ctl::Spec(*id);
       std::ostringstream msg;
       msg << "parameter file: '" << name << "' = " << v << " " << s.unit << " is "
-          << ctl::ToString(err) << " (allowed " << s.min << " .. " << s.max << " " << s.unit
-          << ")";
+          << ctl::ToString(err) << " (allowed " << s.min << " .. " << s.max << " " << s.unit << ")";
       throw std::runtime_error(msg.str());
     }
     out.params[*id] = v;
@@ -60,8 +59,8 @@ ParamFileContent ParamsFromJson(const nlohmann::json& doc, bool require_hash) {
   }
   const auto set = ctl::ValidateSet(out.params);
   if (!set.ok()) {
-    throw std::runtime_error("parameter file: '" + std::string(ctl::Spec(set.id).name) +
-                             "' is " + std::string(ctl::ToString(set.error)));
+    throw std::runtime_error("parameter file: '" + std::string(ctl::Spec(set.id).name) + "' is " +
+                             std::string(ctl::ToString(set.error)));
   }
   if (doc.contains("provenance")) out.provenance = doc["provenance"];
   return out;

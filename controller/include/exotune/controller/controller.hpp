@@ -39,8 +39,8 @@ struct ThighSample {
 
 // The torso/pelvis IMU (calibrated).
 struct TorsoSample {
-  double angle_rad = 0.0;            // forward lean positive
-  double accel_vertical_mps2 = 9.81; // specific force along the world vertical, up positive
+  double angle_rad = 0.0;             // forward lean positive
+  double accel_vertical_mps2 = 9.81;  // specific force along the world vertical, up positive
   std::uint64_t t_sample_us = 0;
   bool valid = false;
 };
@@ -84,25 +84,25 @@ struct SideOutput {
 
 struct ControllerOutput {
   std::array<SideOutput, 2> side{};
-  double theta_diff_rad = 0.0;       // thigh_left - thigh_right
-  double theta_diff_vel_rad_s = 0.0; // its filtered velocity
-  double beta_raw = 0.0;             // blend before smoothing
-  double beta = 0.0;                 // smoothed blend: 1 = sit-to-stand, 0 = gait
-  double quiet_time_s = 0.0;         // how long quiet standing has lasted
-  double loa = 0.0;                  // level of assistance in use [0, 1]
+  double theta_diff_rad = 0.0;        // thigh_left - thigh_right
+  double theta_diff_vel_rad_s = 0.0;  // its filtered velocity
+  double beta_raw = 0.0;              // blend before smoothing
+  double beta = 0.0;                  // smoothed blend: 1 = sit-to-stand, 0 = gait
+  double quiet_time_s = 0.0;          // how long quiet standing has lasted
+  double loa = 0.0;                   // level of assistance in use [0, 1]
   double loa_target = 0.0;
-  double fault_gain = 1.0;           // 1 normally; ramps to 0 after a fault
-  Fault fault = Fault::kNone;        // latched fault (kNone when healthy)
-  Fault limit = Fault::kNone;        // first limit active this tick, either side
+  double fault_gain = 1.0;     // 1 normally; ramps to 0 after a fault
+  Fault fault = Fault::kNone;  // latched fault (kNone when healthy)
+  Fault limit = Fault::kNone;  // first limit active this tick, either side
 };
 
 // What a level-of-assistance request became.
 struct LoaRequestResult {
-  double target = 0.0;        // accepted target, clamped to [0, 1]
-  double rate_per_s = 0.0;    // accepted ramp rate, clamped to output.loa_rate_max
+  double target = 0.0;      // accepted target, clamped to [0, 1]
+  double rate_per_s = 0.0;  // accepted ramp rate, clamped to output.loa_rate_max
   bool target_clamped = false;
   bool rate_clamped = false;
-  bool refused = false;       // non-finite request, or a latched fault: nothing changed
+  bool refused = false;  // non-finite request, or a latched fault: nothing changed
 };
 
 class Controller {

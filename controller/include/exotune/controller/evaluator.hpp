@@ -13,10 +13,10 @@
 namespace exotune::controller {
 
 enum class ActivityKind : std::uint8_t {
-  kGait,         // cyclic: level walking, stair ascent (hip-intensive)
-  kDescent,      // cyclic, extension attenuated by design: stair descent, ramp descent
-  kSitToStand,   // single movement from seated to standing
-  kStandToSit,   // single movement from standing to seated
+  kGait,        // cyclic: level walking, stair ascent (hip-intensive)
+  kDescent,     // cyclic, extension attenuated by design: stair descent, ramp descent
+  kSitToStand,  // single movement from seated to standing
+  kStandToSit,  // single movement from standing to seated
 };
 std::string_view ToString(ActivityKind k);
 
@@ -25,8 +25,8 @@ std::string_view ToString(ActivityKind k);
 // Vectors are sampled at `phase` (0..1, first and last rows the same point for
 // cyclic activities). Moments may be NaN where not valid (estimated STS moments).
 struct NormativeActivity {
-  std::string name;     // file stem, e.g. "bovi2011_adult_walk_natural"
-  std::string source;   // path or description, for reports
+  std::string name;    // file stem, e.g. "bovi2011_adult_walk_natural"
+  std::string source;  // path or description, for reports
   ActivityKind kind = ActivityKind::kGait;
   bool synthetic = false;  // synthesised, not measured: never in fits or SIM tables
   double cycle_time_s = 1.0;
@@ -46,7 +46,7 @@ struct EvalOptions {
   int warmup_strides = 2;  // first cycles excluded (filters settle, alpha/beta settle)
   std::uint64_t seed = 1;  // IMU noise
   bool imu_noise = true;
-  int bins = 101;          // phase bins of the averaged curves
+  int bins = 101;  // phase bins of the averaged curves
 };
 
 struct ActivityResult {
@@ -55,13 +55,13 @@ struct ActivityResult {
   bool synthetic = false;
   double sim_power = 0.0;   // cosine similarity, exo vs. normative biological power
   double sim_torque = 0.0;  // cosine similarity, exo vs. normative biological moment
-  double exo_positive_work_J_per_kg = 0.0;        // per stride (or per movement)
-  double exo_negative_work_J_per_kg = 0.0;        // per stride, <= 0
-  double bio_positive_work_reduction_pct = 0.0;   // (W+norm - W+(norm - exo)) / W+norm
-  double peak_extension_Nm = 0.0;                 // most negative commanded torque, >= 0 here
+  double exo_positive_work_J_per_kg = 0.0;       // per stride (or per movement)
+  double exo_negative_work_J_per_kg = 0.0;       // per stride, <= 0
+  double bio_positive_work_reduction_pct = 0.0;  // (W+norm - W+(norm - exo)) / W+norm
+  double peak_extension_Nm = 0.0;                // most negative commanded torque, >= 0 here
   double peak_flexion_Nm = 0.0;
-  double hs_detection_rate = kNaN;  // detected / true heel strikes (NaN: no strikes)
-  double hs_timing_error_ms = kNaN; // mean |detected - true| of the detected ones
+  double hs_detection_rate = kNaN;   // detected / true heel strikes (NaN: no strikes)
+  double hs_timing_error_ms = kNaN;  // mean |detected - true| of the detected ones
   int hs_true = 0, hs_detected = 0, hs_false = 0;
   // Phase-averaged curves over the evaluated cycles (left side), `bins` points.
   std::vector<double> phase, exo_torque_Nm_per_kg, exo_power_W_per_kg, bio_moment_Nm_per_kg,

@@ -35,10 +35,10 @@ enum class Fault : std::uint16_t {
   kSensorStuck = 43,
   kConsoleLost = 44,  // reported, not latched: assistance holds (DESIGN.md section 5)
   // 96+: limits active (not faults).
-  kLimitTorque = 96,      // output.torque_limit
-  kLimitSlew = 97,        // output.slew_limit
-  kLimitLoaRate = 98,     // output.loa_rate_max
-  kLimitLoaTarget = 99,   // level of assistance outside [0, 1]
+  kLimitTorque = 96,     // output.torque_limit
+  kLimitSlew = 97,       // output.slew_limit
+  kLimitLoaRate = 98,    // output.loa_rate_max
+  kLimitLoaTarget = 99,  // level of assistance outside [0, 1]
 };
 
 constexpr bool IsLatching(Fault f) {
@@ -48,32 +48,58 @@ constexpr bool IsLatching(Fault f) {
 
 constexpr std::string_view ToString(Fault f) {
   switch (f) {
-    case Fault::kNone: return "none";
-    case Fault::kCanBusOff: return "CAN bus off";
-    case Fault::kCanReplyMissing: return "CAN reply missing";
-    case Fault::kCanReplyCorrupt: return "CAN reply corrupt";
-    case Fault::kCanUnknownMotor: return "CAN reply from unknown motor";
-    case Fault::kImuChecksum: return "IMU checksum errors";
-    case Fault::kImuSerialLost: return "IMU serial port lost";
-    case Fault::kImuFilterInvalid: return "IMU orientation invalid";
-    case Fault::kCanInterfaceDown: return "CAN interface down";
-    case Fault::kNonFiniteInput: return "non-finite sensor value";
-    case Fault::kImuStaleLeft: return "left thigh IMU stale";
-    case Fault::kImuStaleRight: return "right thigh IMU stale";
-    case Fault::kImuStaleTorso: return "torso IMU stale";
-    case Fault::kNonFiniteOutput: return "non-finite torque";
-    case Fault::kEstop: return "emergency stop";
-    case Fault::kTickOverrun: return "control loop overrun";
-    case Fault::kActuatorOverTemp: return "actuator over temperature";
-    case Fault::kActuatorError: return "actuator error flag";
-    case Fault::kActuatorReplyLost: return "actuator replies lost";
-    case Fault::kBadTimeStep: return "bad time step";
-    case Fault::kSensorStuck: return "sensor stuck";
-    case Fault::kConsoleLost: return "console lost";
-    case Fault::kLimitTorque: return "torque limit active";
-    case Fault::kLimitSlew: return "slew limit active";
-    case Fault::kLimitLoaRate: return "assistance ramp rate limited";
-    case Fault::kLimitLoaTarget: return "assistance target clamped";
+    case Fault::kNone:
+      return "none";
+    case Fault::kCanBusOff:
+      return "CAN bus off";
+    case Fault::kCanReplyMissing:
+      return "CAN reply missing";
+    case Fault::kCanReplyCorrupt:
+      return "CAN reply corrupt";
+    case Fault::kCanUnknownMotor:
+      return "CAN reply from unknown motor";
+    case Fault::kImuChecksum:
+      return "IMU checksum errors";
+    case Fault::kImuSerialLost:
+      return "IMU serial port lost";
+    case Fault::kImuFilterInvalid:
+      return "IMU orientation invalid";
+    case Fault::kCanInterfaceDown:
+      return "CAN interface down";
+    case Fault::kNonFiniteInput:
+      return "non-finite sensor value";
+    case Fault::kImuStaleLeft:
+      return "left thigh IMU stale";
+    case Fault::kImuStaleRight:
+      return "right thigh IMU stale";
+    case Fault::kImuStaleTorso:
+      return "torso IMU stale";
+    case Fault::kNonFiniteOutput:
+      return "non-finite torque";
+    case Fault::kEstop:
+      return "emergency stop";
+    case Fault::kTickOverrun:
+      return "control loop overrun";
+    case Fault::kActuatorOverTemp:
+      return "actuator over temperature";
+    case Fault::kActuatorError:
+      return "actuator error flag";
+    case Fault::kActuatorReplyLost:
+      return "actuator replies lost";
+    case Fault::kBadTimeStep:
+      return "bad time step";
+    case Fault::kSensorStuck:
+      return "sensor stuck";
+    case Fault::kConsoleLost:
+      return "console lost";
+    case Fault::kLimitTorque:
+      return "torque limit active";
+    case Fault::kLimitSlew:
+      return "slew limit active";
+    case Fault::kLimitLoaRate:
+      return "assistance ramp rate limited";
+    case Fault::kLimitLoaTarget:
+      return "assistance target clamped";
   }
   return "unknown fault";
 }

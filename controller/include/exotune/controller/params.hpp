@@ -34,16 +34,21 @@ enum class ParamGroup : std::uint8_t {
   kOutput,      // filters, torque limit, slew limit, level-of-assistance ramp
   kSafety,      // fault reactions and input supervision
 };
-inline constexpr std::array<std::string_view, 8> kParamGroupNames = {
-    "Gait springs", "Sit-to-stand spring", "Descent modulation", "Gait-STS blend",
-    "Standing reset", "Heel-strike detector", "Output", "Safety"};
+inline constexpr std::array<std::string_view, 8> kParamGroupNames = {"Gait springs",
+                                                                     "Sit-to-stand spring",
+                                                                     "Descent modulation",
+                                                                     "Gait-STS blend",
+                                                                     "Standing reset",
+                                                                     "Heel-strike detector",
+                                                                     "Output",
+                                                                     "Safety"};
 
 // A parameter is shared by both hips, or belongs to one side. Per-side parameters come
 // in left/right pairs of adjacent entries (left first) so a UI can lock them together.
 enum class ParamSide : std::uint8_t { kBoth, kLeft, kRight };
 
 struct ParamSpec {
-  std::string_view name;          // dotted, stable: the key in files, DDS and SQLite
+  std::string_view name;  // dotted, stable: the key in files, DDS and SQLite
   ParamGroup group;
   ParamSide side;
   std::string_view unit;          // SI unit of the stored value
@@ -51,10 +56,10 @@ struct ParamSpec {
   double display_scale;           // display value = stored value * display_scale
   double min;                     // inclusive bounds, SI
   double max;
-  double default_value;           // SI
-  int decimals;                   // display decimals
-  bool live;                      // may change while assisting (else: only when stopped)
-  std::string_view doc;           // one-line meaning, in words a clinician understands
+  double default_value;  // SI
+  int decimals;          // display decimals
+  bool live;             // may change while assisting (else: only when stopped)
+  std::string_view doc;  // one-line meaning, in words a clinician understands
 };
 
 inline constexpr double kRadToDeg = 57.29577951308232;
@@ -157,9 +162,10 @@ enum class ParamId : std::uint16_t {
 };
 
 inline constexpr std::array kParamTable = {
-#define EXOTUNE_PARAM_SPEC(id, name, group, side, unit, dunit, dscale, mn, mx, def, dec, live, doc) \
-  ParamSpec{name,  ParamGroup::group, ParamSide::side, unit, dunit, dscale, mn, mx, def,           \
-            dec,   live,              doc},
+#define EXOTUNE_PARAM_SPEC(id, name, group, side, unit, dunit, dscale, mn, mx, def, dec, live,     \
+                           doc)                                                                    \
+  ParamSpec{name, ParamGroup::group, ParamSide::side, unit, dunit, dscale, mn, mx, def, dec, live, \
+            doc},
     EXOTUNE_PARAM_TABLE(EXOTUNE_PARAM_SPEC)
 #undef EXOTUNE_PARAM_SPEC
 };
@@ -227,8 +233,8 @@ constexpr bool SidesPaired() {
     if (s.side == ParamSide::kLeft) {
       if (i + 1 >= kParamCount) return false;
       const auto& r = kParamTable[i + 1];
-      if (r.side != ParamSide::kRight || r.group != s.group || r.unit != s.unit ||
-          r.min != s.min || r.max != s.max)
+      if (r.side != ParamSide::kRight || r.group != s.group || r.unit != s.unit || r.min != s.min ||
+          r.max != s.max)
         return false;
     }
     if (s.side == ParamSide::kRight && (i == 0 || kParamTable[i - 1].side != ParamSide::kLeft))
