@@ -11,7 +11,7 @@ function(exotune_add_test)
 endfunction()
 
 foreach(area arch controller device storage ui app)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt AND NOT area IN_LIST EXOTUNE_SKIP_PARTS)
     add_subdirectory(${area})
   endif()
 endforeach()

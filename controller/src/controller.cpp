@@ -45,6 +45,7 @@ SetValidation Controller::SetParams(const ParamSet& params) {
       params[ParamId::kOutTorqueCutoff] != params_[ParamId::kOutTorqueCutoff] ||
       params[ParamId::kHsHighPass] != params_[ParamId::kHsHighPass];
   params_ = params;
+  loa_rate_ = std::min(loa_rate_, params_[ParamId::kOutLoaRateMax]);
   UpdateDerived(filters_changed);
   return v;
 }

@@ -68,6 +68,25 @@ struct ActivityResult {
       bio_power_W_per_kg;
 };
 
+// The input stream of one activity, built once: it does not depend on the
+// parameters, so a fit prepares each activity once and evaluates it many times.
+struct PreparedActivity {
+  std::string name;
+  ActivityKind kind = ActivityKind::kGait;
+  bool synthetic = false;
+  double rate_hz = 250.0;
+  std::vector<ControllerInput> inputs;    // one per tick
+  std::vector<double> phase;              // movement phase per tick (NaN: not evaluated)
+  std::vector<double> hip_vel_rad_s;      // true left hip velocity per tick
+  std::vector<double> moment_Nm_per_kg;   // normative left hip moment per tick (NaN: invalid)
+  std::vector<double> hs_true_s[2];       // true heel-strike times per side (evaluated window)
+  std::size_t first_evaluated = 0;        // ticks before this are warm-up
+  double evaluated_cycles = 1.0;          // strides (or movements) in the evaluated window
+};
+PreparedActivity PrepareActivity(const NormativeActivity& activity, const EvalOptions& options);
+ActivityResult EvaluatePrepared(const ParamSet& params, const PreparedActivity& prepared,
+                                const EvalOptions& options = {});
+
 // Evaluate one activity (both sides run; the left side is reported).
 ActivityResult EvaluateActivity(const ParamSet& params, const NormativeActivity& activity,
                                 const EvalOptions& options = {});

@@ -20,7 +20,7 @@ namespace exotune::io {
 // A file whose name contains "synthetic" is marked synthetic.
 controller::NormativeActivity ReadNormativeCsv(const std::string& path);
 
-// Every *.csv directly in dir whose header has a `phase` column, sorted by name.
+// Every *.csv in dir (and its subfolders) whose header has a `phase` column, sorted by name.
 // Files that are not in the format (e.g. a time series) are skipped and listed in
 // `skipped` with the reason. Throws if dir has no usable file.
 std::vector<controller::NormativeActivity> ReadNormativeDir(
