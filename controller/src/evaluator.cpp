@@ -7,7 +7,7 @@
 // posture. The IMU signals the heel-strike detector needs are synthesised:
 //   thigh normal specific force = r * thigh'' + g sin(thigh) + strike transient + noise
 //   pelvis vertical specific force = g + strike transient + noise
-// with a strike transient A exp(-t/12 ms) sin(2 pi 35 Hz t) whose amplitude depends
+// with a strike transient A exp(-t/10 ms) sin(2 pi 30 Hz t) whose amplitude depends
 // on the activity (level walking and ascent: a sharp thigh spike; descent: a soft
 // forefoot landing with a weak thigh spike and a pelvis deceleration).
 #include "exotune/controller/evaluator.hpp"
@@ -32,9 +32,9 @@ struct StrikeModel {
 };
 
 StrikeModel StrikeFor(const NormativeActivity& a) {
-  if (a.kind == ActivityKind::kDescent) return {8.0, 15.0};
-  if (a.name.find("ascent") != std::string::npos) return {22.0, 4.0};
-  return {30.0, 4.0};
+  if (a.kind == ActivityKind::kDescent) return {10.0, 15.0};
+  if (a.name.find("ascent") != std::string::npos) return {30.0, 5.0};
+  return {40.0, 5.0};
 }
 
 // Catmull-Rom through samples v at uniform phases; cyclic wraps, else clamps.
@@ -95,7 +95,7 @@ class Noise {
 
 double Transient(double since_s, double amplitude) {
   if (since_s < 0.0 || since_s > 0.12) return 0.0;
-  return amplitude * std::exp(-since_s / 0.012) * std::sin(2.0 * kPi * 35.0 * since_s);
+  return amplitude * std::exp(-since_s / 0.010) * std::sin(2.0 * kPi * 30.0 * since_s);
 }
 
 bool IsSingle(ActivityKind k) {

@@ -163,45 +163,53 @@ ctl::NormativeActivity ReadNormativeCsv(const std::string& path) {
     a.torso_rad[i] = -pelvis[i] * kDegToRad;  // forward lean positive = anterior tilt
   }
 
-  // Contralateral side: measured columns, or the same curve shifted.
+  // Cyclic curves: close the seam, then build the contralateral side by shifting the
+  // closed curve by the contralateral foot-strike phase. (The files' own *_contra_*
+  // columns are that shift of the unclosed curve, so they carry the seam mid-cycle.)
   a.contra_strike_phase =
       t.Has("contra_foot_strike_phase") ? t.cols.at("contra_foot_strike_phase").front() : 0.5;
   if (!(a.contra_strike_phase > 0.0 && a.contra_strike_phase < 1.0))
     throw std::runtime_error(where + ": contra_foot_strike_phase must lie in (0, 1)");
-  auto shifted = [&](const std::vector<double>& v) {
-    // v at phase + contra_strike_phase (cyclic), linear between samples.
-    std::vector<double> out(n);
-    const std::size_t m = n - 1;  // unique points of the cycle
-    for (std::size_t i = 0; i < n; ++i) {
-      double ph = std::fmod(phase[i] + a.contra_strike_phase, 1.0) * double(m);
-      const auto k = static_cast<std::size_t>(ph);
-      const double f = ph - double(k);
-      out[i] = v[k % m] * (1.0 - f) + v[(k + 1) % m] * f;
-    }
-    return out;
-  };
-  if (t.Has("thigh_angle_contra_deg")) {
-    const auto& tc = t.cols.at("thigh_angle_contra_deg");
-    finite_col("thigh_angle_contra_deg", tc);
-    a.thigh_contra_rad.resize(n);
-    for (std::size_t i = 0; i < n; ++i) a.thigh_contra_rad[i] = tc[i] * kDegToRad;
-  } else if (single) {
-    a.thigh_contra_rad = a.thigh_rad;
-  } else {
+  if (!single) {
+    constexpr double kBlend = 0.15;  // share of the cycle the gap is spread over
+    auto close = [&](std::vector<double>& v) {
+      const double gap = v.front() - v.back();
+      for (std::size_t i = 0; i < n; ++i) {
+        const double x = (phase[i] - (1.0 - kBlend)) / kBlend;
+        if (x <= 0.0) continue;
+        const double s = x >= 1.0 ? 1.0 : x * x * (3.0 - 2.0 * x);  // smoothstep
+        v[i] += s * gap;
+      }
+      return std::abs(gap);
+    };
+    a.seam_closed_rad = std::max({close(a.hip_rad), close(a.thigh_rad), close(a.torso_rad)});
+    close(a.moment_Nm_per_kg);
+    auto shifted = [&](const std::vector<double>& v) {
+      std::vector<double> out(n);
+      const std::size_t m = n - 1;  // unique points of the closed cycle
+      for (std::size_t i = 0; i < n; ++i) {
+        const double ph = std::fmod(phase[i] + a.contra_strike_phase, 1.0) * double(m);
+        const auto k = static_cast<std::size_t>(ph);
+        const double f = ph - double(k);
+        out[i] = v[k % m] * (1.0 - f) + v[(k + 1) % m] * f;
+      }
+      return out;
+    };
     a.thigh_contra_rad = shifted(a.thigh_rad);
-  }
-  if (t.Has("hip_angle_contra_deg")) {
-    const auto& hc = t.cols.at("hip_angle_contra_deg");
-    finite_col("hip_angle_contra_deg", hc);
-    a.hip_contra_rad.resize(n);
-    for (std::size_t i = 0; i < n; ++i) a.hip_contra_rad[i] = hc[i] * kDegToRad;
+    a.hip_contra_rad = shifted(a.hip_rad);
+    a.moment_contra_Nm_per_kg = shifted(a.moment_Nm_per_kg);
   } else {
-    a.hip_contra_rad = single ? a.hip_rad : shifted(a.hip_rad);
-  }
-  if (t.Has("hip_moment_contra_Nm_per_kg")) {
-    a.moment_contra_Nm_per_kg = t.cols.at("hip_moment_contra_Nm_per_kg");
-  } else {
-    a.moment_contra_Nm_per_kg = single ? a.moment_Nm_per_kg : shifted(a.moment_Nm_per_kg);
+    // Single movements: both sides measured, or the same curve for both.
+    auto col_or = [&](const char* c, const std::vector<double>& fallback, double scale) {
+      if (!t.Has(c)) return fallback;
+      std::vector<double> v = t.cols.at(c);
+      for (auto& x : v) x *= scale;
+      return v;
+    };
+    a.thigh_contra_rad = col_or("thigh_angle_contra_deg", a.thigh_rad, kDegToRad);
+    a.hip_contra_rad = col_or("hip_angle_contra_deg", a.hip_rad, kDegToRad);
+    a.moment_contra_Nm_per_kg = col_or("hip_moment_contra_Nm_per_kg", a.moment_Nm_per_kg, 1.0);
+    finite_col("thigh_angle_contra_deg", a.thigh_contra_rad);
   }
   // Plausibility of units: angles in degrees, moments in N·m/kg.
   for (std::size_t i = 0; i < n; ++i) {

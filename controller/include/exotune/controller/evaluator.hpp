@@ -31,6 +31,10 @@ struct NormativeActivity {
   bool synthetic = false;  // synthesised, not measured: never in fits or SIM tables
   double cycle_time_s = 1.0;
   double contra_strike_phase = 0.5;  // contralateral foot strike (cyclic)
+  // Cyclic mean curves whose last row is not the first point again (ensemble
+  // averaging leaves a gap; see assets/normative/README.md) are closed by blending
+  // the last 15 % of the cycle onto the start: the largest angle gap closed [rad].
+  double seam_closed_rad = 0.0;
   std::vector<double> phase;
   std::vector<double> hip_rad, thigh_rad, torso_rad, moment_Nm_per_kg;
   std::vector<double> hip_contra_rad, thigh_contra_rad, moment_contra_Nm_per_kg;
@@ -75,13 +79,13 @@ struct PreparedActivity {
   ActivityKind kind = ActivityKind::kGait;
   bool synthetic = false;
   double rate_hz = 250.0;
-  std::vector<ControllerInput> inputs;    // one per tick
-  std::vector<double> phase;              // movement phase per tick (NaN: not evaluated)
-  std::vector<double> hip_vel_rad_s;      // true left hip velocity per tick
-  std::vector<double> moment_Nm_per_kg;   // normative left hip moment per tick (NaN: invalid)
-  std::vector<double> hs_true_s[2];       // true heel-strike times per side (evaluated window)
-  std::size_t first_evaluated = 0;        // ticks before this are warm-up
-  double evaluated_cycles = 1.0;          // strides (or movements) in the evaluated window
+  std::vector<ControllerInput> inputs;   // one per tick
+  std::vector<double> phase;             // movement phase per tick (NaN: not evaluated)
+  std::vector<double> hip_vel_rad_s;     // true left hip velocity per tick
+  std::vector<double> moment_Nm_per_kg;  // normative left hip moment per tick (NaN: invalid)
+  std::vector<double> hs_true_s[2];      // true heel-strike times per side (evaluated window)
+  std::size_t first_evaluated = 0;       // ticks before this are warm-up
+  double evaluated_cycles = 1.0;         // strides (or movements) in the evaluated window
 };
 PreparedActivity PrepareActivity(const NormativeActivity& activity, const EvalOptions& options);
 ActivityResult EvaluatePrepared(const ParamSet& params, const PreparedActivity& prepared,

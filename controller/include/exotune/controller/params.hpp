@@ -133,7 +133,7 @@ inline constexpr double kRadToDeg = 57.29577951308232;
     "Heel-strike spike: thigh-normal acceleration transient (high-passed) that marks a heel strike.") \
   X(kHsTorsoAccel, "hs.torso_accel", kHeelStrike, kBoth, "m/s²", "m/s²", 1.0, 1.0, 100.0, 6.0, 1, true, \
     "Landing deceleration: pelvis vertical transient (high-passed) that marks a soft landing, as on stair descent.") \
-  X(kHsHighPass, "hs.high_pass", kHeelStrike, kBoth, "Hz", "Hz", 1.0, 1.0, 50.0, 8.0, 1, false, \
+  X(kHsHighPass, "hs.high_pass", kHeelStrike, kBoth, "Hz", "Hz", 1.0, 1.0, 50.0, 15.0, 1, false, \
     "Spike filter corner: acceleration below this frequency (posture, gravity, the swing itself) is ignored.") \
   X(kHsRefractory, "hs.refractory", kHeelStrike, kBoth, "s", "s", 1.0, 0.1, 2.0, 0.4, 2, true, \
     "Refractory time: a leg cannot strike twice within this time.") \
