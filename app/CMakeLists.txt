@@ -11,7 +11,7 @@ target_compile_definitions(exotune-design PRIVATE
   EXOTUNE_VERSION="${EXOTUNE_VERSION_STRING}" EXOTUNE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 foreach(sub controller db console link)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt AND NOT sub IN_LIST EXOTUNE_SKIP_PARTS)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt AND NOT "app_${sub}" IN_LIST EXOTUNE_SKIP_PARTS)
     add_subdirectory(${sub})
   endif()
 endforeach()

@@ -3,7 +3,7 @@
 // Order of a tick: supervise inputs -> hip angles and filtered velocities -> basis
 // layer (springs, sigmoids) -> heel-strike detector and descent certainty alpha ->
 // gait/STS blend beta and the quiet-standing reset -> task-context torque -> level of
-// assistance and body mass -> 5 Hz filter -> fault ramp -> clamp -> slew limit ->
+// assistance and body mass -> 5 Hz filter -> clamp -> fault ramp -> slew limit ->
 // finite guard.
 #include "exotune/controller/controller.hpp"
 
@@ -312,12 +312,15 @@ ControllerOutput Controller::Tick(const ControllerInput& in, double dt_s) noexce
   for (std::size_t i = 0; i < 2; ++i) {
     SideOutput& so = out.side[i];
     so.limit = Fault::kNone;
-    double tau = torque_filter_[i].Step(torque_lp_, tau_scaled_hold_Nm_[i]) * fault_gain_;
+    double tau = torque_filter_[i].Step(torque_lp_, tau_scaled_hold_Nm_[i]);
     so.tau_filtered_Nm = tau;
     if (tau > limit || tau < -limit) {
       tau = std::clamp(tau, -limit, limit);
       so.limit = Fault::kLimitTorque;
     }
+    // The fault ramp scales the clamped torque, so it falls linearly from what the
+    // motor actually gets (not from a filtered value far beyond the limit).
+    tau *= fault_gain_;
     const double delta = tau - tau_prev_Nm_[i];
     if (delta > max_step || delta < -max_step) {
       tau = tau_prev_Nm_[i] + std::clamp(delta, -max_step, max_step);

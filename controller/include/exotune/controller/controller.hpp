@@ -76,8 +76,8 @@ struct SideOutput {
   double tau_gait_mod = 0.0;     // attenuated gait torque
   double tau_act = 0.0;          // beta-blended law torque [N·m/kg]
   double tau_scaled_Nm = 0.0;    // tau_act * mass * LoA, before the output stage
-  double tau_filtered_Nm = 0.0;  // after the 5 Hz Butterworth (and the fault ramp)
-  double tau_cmd_Nm = 0.0;       // after clamp and slew limit: what goes to the motor
+  double tau_filtered_Nm = 0.0;  // after the 5 Hz Butterworth
+  double tau_cmd_Nm = 0.0;       // after clamp, fault ramp and slew limit: to the motor
   bool heel_strike = false;      // a heel strike was detected (or given) this tick
   Fault limit = Fault::kNone;    // kLimitTorque / kLimitSlew when that limit clipped
 };

@@ -1,0 +1,156 @@
+// Phase-1 parameter design (issue 3, DESIGN.md section 4): fit parameters of the law so
+// that its torque, fed with normative kinematics through the real Controller::Tick
+// (10 Hz velocity and 5 Hz torque filters in the loop, 250 Hz), matches the normative
+// biological hip moment across activities.
+//
+// The objective, per activity a with weight w_a (normalised by the sum of weights),
+// over the evaluator's phase-averaged curves (bins where the moment is known):
+//   torque  E_a = sum_b (tau_b / LoA - m_b)^2 / sum_b m_b^2
+//           tau_b is the commanded torque per kg at the evaluation's level of
+//           assistance, so tau_b / LoA is the law's own torque: the law is fitted to
+//           the full biological moment, and at LoA 0.3 it delivers 30 % of it. Like
+//           is compared with like; the 22 N·m clamp and slew limit stay in the loop.
+//   sign    S_a = sum_b max(0, -(tau_b / LoA) m_b) / sum_b m_b^2
+//           assistance against the biological moment, weighted by how much.
+//   power   P_a = 1 - cos(exo power, biological power)   (the paper's Table I SIM)
+//           NOT in the paper: DESIGN.md section 4 measured that torque least squares
+//           alone reaches a walking power SIM of only ~0.78 on this data.
+// plus, once, the static term Z = sum_sides (tau_basis(0) / s0)^2: the basis torques
+// (gait springs + sit-to-stand spring) with every angle and velocity zero, after the
+// filters settle; quiet standing must be quiet.
+//   J = c_torque * sum_a w_a E_a + c_sign * sum_a w_a S_a + c_power * sum_a w_a P_a
+//       + c_static * Z.
+//
+// Optimiser: NLopt (the library Debian ships), LN_BOBYQA (bounded, derivative-free,
+// quadratic models) in coordinates normalised to [0, 1] per parameter; multi-start
+// from the start point and seeded random points, then a tight polish of the best.
+// Deterministic for a given seed: the random starts come from our own SplitMix64 and
+// BOBYQA itself draws no random numbers.
+//
+// Setup-time code: allocates and throws. Not for the real-time path.
+#pragma once
+
+#include <cstdint>
+#include <exotune/controller/evaluator.hpp>
+#include <exotune/controller/params.hpp>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace exotune::design {
+
+// Bad problem (bounds, start point, weights, data): the caller's input is wrong.
+class FitInputError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+// The optimiser failed or did not converge within its budget.
+class FitError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// One fitted quantity: a single value written to every parameter in `ids`. Per-side
+// pairs are tied (left = right): the normative data are one mean curve for both sides.
+struct FreeParam {
+  std::string name;  // "gait.k_ext" for a tied pair, else the table name
+  std::vector<controller::ParamId> ids;
+  double min = 0.0;  // bounds in SI units, within the table's
+  double max = 0.0;
+};
+
+// The gait springs and their sigmoids: k_ext, theta_ext_eq, k_flex, theta_flex_eq,
+// w_ext, phi_ext, w_flex, phi_flex, with the table's bounds.
+std::vector<FreeParam> GaitFreeParams();
+// The sit-to-stand spring and its modulations: sts.k, w_vel, phi_vel, w_torso, phi_torso.
+std::vector<FreeParam> StsFreeParams();
+
+// Values of the free parameters in `p` (the left one of a tied pair).
+std::vector<double> ValuesOf(const std::vector<FreeParam>& free, const controller::ParamSet& p);
+// `base` with the free parameters set to `x`.
+controller::ParamSet WithValues(const std::vector<FreeParam>& free, const std::vector<double>& x,
+                                controller::ParamSet base);
+
+// Coefficients of the objective's terms (see the top of this file).
+struct ObjectiveTerms {
+  double torque = 1.0;
+  double sign = 1.0;
+  double power = 1.0;
+  double static_torque = 1.0;
+  double static_scale_Nm_per_kg = 0.01;  // s0: a 0.01 N·m/kg standing torque costs 1
+};
+
+struct ObjectiveValue {
+  double total = 0.0;
+  double torque = 0.0;  // sum_a w_a E_a (weights normalised to sum 1)
+  double sign = 0.0;
+  double power = 0.0;
+  double static_torque = 0.0;  // Z
+};
+
+struct FitProblem {
+  std::vector<controller::NormativeActivity> activities;
+  std::vector<double> weights;  // one per activity, >= 0; 0 leaves it out of the objective
+  controller::ParamSet base;    // everything not fitted
+  std::vector<FreeParam> free;
+  std::vector<double> start;  // one per free parameter, within its bounds
+  ObjectiveTerms terms;
+  controller::EvalOptions eval;  // the evaluation inside the objective
+};
+
+struct OptimizerSettings {
+  int starts = 8;                 // the start point + (starts - 1) seeded random points
+  int max_evals_per_start = 300;  // exploration budget of each start
+  double explore_ftol_rel = 1e-4;
+  int polish_max_evals = 1500;  // the best start is polished until it converges
+  double polish_ftol_rel = 1e-7;
+  double polish_xtol_abs = 1e-6;  // in normalised coordinates (share of the bound range)
+  std::uint64_t seed = 1;
+};
+
+struct StartReport {
+  std::vector<double> x0, x;  // SI
+  double objective = 0.0;
+  int evaluations = 0;
+  std::string stop;  // NLopt's reason
+};
+
+struct FitResult {
+  controller::ParamSet params;  // base with the fitted values
+  std::vector<double> x;        // fitted values, SI, one per free parameter
+  ObjectiveValue objective;
+  ObjectiveValue start_objective;  // at the start point, for comparison
+  int evaluations = 0;             // objective evaluations, all stages
+  std::string polish_stop;         // NLopt's reason the polish stopped
+  std::vector<StartReport> starts;
+};
+
+// Name of the optimiser as recorded in provenance, e.g. "NLopt 2.7.1 LN_BOBYQA".
+std::string OptimizerName();
+
+// The objective over prepared activities (PrepareActivity with problem.eval). Exposed
+// for tests and reports; Fit builds its own.
+class Objective {
+ public:
+  explicit Objective(const FitProblem& problem);  // throws FitInputError (CheckProblem)
+  ObjectiveValue At(const controller::ParamSet& p) const;
+  ObjectiveValue AtValues(const std::vector<double>& x) const;
+  const FitProblem& problem() const { return problem_; }
+
+ private:
+  FitProblem problem_;
+  std::vector<controller::PreparedActivity> prepared_;  // empty where the weight is 0
+  std::vector<double> weight_;                          // normalised
+};
+
+// Throws FitInputError naming the cause: no free parameter, bounds outside the
+// table's or empty, a start point outside its bounds, weights of the wrong count,
+// negative or not finite, or all zero.
+void CheckProblem(const FitProblem& problem);
+
+// Multi-start bounded fit. Throws FitInputError (bad problem) or FitError (NLopt
+// failed, the objective was not finite, or the polish did not converge within
+// polish_max_evals).
+FitResult Fit(const FitProblem& problem, const OptimizerSettings& settings);
+
+}  // namespace exotune::design
