@@ -12,3 +12,25 @@ add_library(exotune::device_codec ALIAS exotune_device_codec)
 target_include_directories(exotune_device_codec PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_compile_options(exotune_device_codec PRIVATE ${EXOTUNE_STRICT_WARNINGS})
+
+# Linux transports and drivers.
+add_library(exotune_device STATIC
+  src/status.cpp
+  src/posix_serial_port.cpp
+  src/mip_stream.cpp
+)
+add_library(exotune::device ALIAS exotune_device)
+target_include_directories(exotune_device PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(exotune_device PUBLIC exotune_device_codec)
+target_compile_options(exotune_device PRIVATE ${EXOTUNE_STRICT_WARNINGS})
+
+# Simulated devices behind the same interfaces (a product feature: --sim).
+add_library(exotune_device_sim STATIC
+  sim/src/sim_imu.cpp
+)
+add_library(exotune::device_sim ALIAS exotune_device_sim)
+target_include_directories(exotune_device_sim PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/sim/include>)
+target_link_libraries(exotune_device_sim PUBLIC exotune_device_codec)
+target_compile_options(exotune_device_sim PRIVATE ${EXOTUNE_STRICT_WARNINGS})

@@ -14,3 +14,9 @@ if(TARGET exotune-controller)
     EXOTUNE_CONTROLLER_EXE="$<TARGET_FILE:exotune-controller>")
   add_dependencies(exotune_test_controller_tools exotune-controller)
 endif()
+
+# The serial transport over a real pseudo-terminal pair.
+exotune_add_test(NAME exotune_test_device_serial
+  SOURCES serial_pty_test.cpp
+  LIBS exotune::device exotune::device_sim util Threads::Threads
+  LABELS "integration")
