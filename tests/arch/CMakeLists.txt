@@ -13,3 +13,9 @@ add_test(NAME arch.layering_check_catches_violation
           -DEXTRA=${CMAKE_CURRENT_SOURCE_DIR}/bad_include.hpp.txt
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_layering.cmake)
 set_tests_properties(arch.layering_check_catches_violation PROPERTIES LABELS unit WILL_FAIL TRUE)
+
+# The README's parameter table is generated from the table, never typed twice.
+add_test(NAME arch.readme_param_table_current
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_sections.sh ${CMAKE_BINARY_DIR}/bin
+          ${CMAKE_SOURCE_DIR}/README.md)
+set_tests_properties(arch.readme_param_table_current PROPERTIES LABELS unit)

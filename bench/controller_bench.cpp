@@ -1,0 +1,132 @@
+// One bilateral tick of the law (Google Benchmark), and the allocations it makes.
+// Prints `controller.tick_ns` and `controller.allocations_per_tick` lines after the
+// benchmark table when run with --figures.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <exotune/controller/controller.hpp>
+#include <new>
+#include <vector>
+
+namespace {
+std::atomic<long> g_allocations{0};
+}
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace ctl = exotune::controller;
+
+namespace {
+// A walking-like input stream: thighs in antiphase, heel-strike spikes once a stride.
+std::vector<ctl::ControllerInput> MakeStream() {
+  std::vector<ctl::ControllerInput> v(275 * 4);
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    const double ph = 2.0 * M_PI * double(k) / 275.0;
+    auto& in = v[k];
+    for (int s = 0; s < 2; ++s) {
+      in.thigh[s].valid = true;
+      in.thigh[s].angle_rad = (s == 0 ? 1.0 : -1.0) * 0.35 * std::sin(ph) + 0.05;
+      in.thigh[s].accel_normal_mps2 = (k % 275 == (s == 0 ? 0u : 137u)) ? 40.0 : 1.0;
+    }
+    in.torso.valid = true;
+    in.torso.angle_rad = 0.15;
+    in.heel_strike = {-1, -1};
+  }
+  return v;
+}
+
+void BM_BilateralTick(benchmark::State& state) {
+  ctl::ParamSet p = ctl::ParamSet::Defaults();
+  p[ctl::ParamId::kOutLoaRateMax] = 1.0;
+  ctl::Controller c(250.0, p);
+  c.SetBodyMass(70.0);
+  c.RequestLoa(0.5, 1.0);
+  auto stream = MakeStream();
+  std::uint64_t k = 0;
+  for (auto _ : state) {
+    auto& in = stream[k % stream.size()];
+    const std::uint64_t t = 1000000 + k * 4000;
+    in.t_us = in.thigh[0].t_sample_us = in.thigh[1].t_sample_us = in.torso.t_sample_us = t;
+    benchmark::DoNotOptimize(c.Tick(in, 0.004));
+    ++k;
+  }
+}
+BENCHMARK(BM_BilateralTick)->Repetitions(9)->ReportAggregatesOnly(true);
+
+double MedianTickNs() {
+  // Our own measurement for the figure: median over 21 batches of 20,000 ticks.
+  ctl::ParamSet p = ctl::ParamSet::Defaults();
+  ctl::Controller c(250.0, p);
+  c.SetBodyMass(70.0);
+  c.RequestLoa(0.5, 0.1);
+  auto stream = MakeStream();
+  std::vector<double> batches;
+  std::uint64_t k = 0;
+  double sink = 0.0;
+  for (int b = 0; b < 21; ++b) {
+    timespec a{}, z{};
+    clock_gettime(CLOCK_MONOTONIC, &a);
+    for (int i = 0; i < 20000; ++i, ++k) {
+      auto& in = stream[k % stream.size()];
+      const std::uint64_t t = 1000000 + k * 4000;
+      in.t_us = in.thigh[0].t_sample_us = in.thigh[1].t_sample_us = in.torso.t_sample_us = t;
+      sink += c.Tick(in, 0.004).side[0].tau_cmd_Nm;
+    }
+    clock_gettime(CLOCK_MONOTONIC, &z);
+    batches.push_back((double(z.tv_sec - a.tv_sec) * 1e9 + double(z.tv_nsec - a.tv_nsec)) /
+                      20000.0);
+  }
+  benchmark::DoNotOptimize(sink);
+  std::sort(batches.begin(), batches.end());
+  return batches[batches.size() / 2];
+}
+
+double AllocationsPerTick() {
+  ctl::Controller c(250.0);
+  c.SetBodyMass(70.0);
+  c.RequestLoa(0.5, 0.1);
+  auto stream = MakeStream();
+  const long before = g_allocations.load();
+  for (std::uint64_t k = 0; k < 100000; ++k) {
+    auto& in = stream[k % stream.size()];
+    const std::uint64_t t = 1000000 + k * 4000;
+    in.t_us = in.thigh[0].t_sample_us = in.thigh[1].t_sample_us = in.torso.t_sample_us = t;
+    benchmark::DoNotOptimize(c.Tick(in, 0.004));
+  }
+  return double(g_allocations.load() - before) / 100000.0;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool figures = false;
+  std::vector<char*> args;
+  for (int i = 0; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--figures")) {
+      figures = true;
+    } else {
+      args.push_back(argv[i]);
+    }
+  }
+  int n = int(args.size());
+  benchmark::Initialize(&n, args.data());
+  if (!figures) {
+    benchmark::RunSpecifiedBenchmarks();
+    benchmark::Shutdown();
+    return 0;
+  }
+  std::printf("controller.tick_ns %.1f\n", MedianTickNs());
+  std::printf("controller.allocations_per_tick %.6f\n", AllocationsPerTick());
+  return 0;
+}
