@@ -11,3 +11,6 @@ exotune_add_test(NAME exotune_test_evaluator
   SOURCES test_evaluator.cpp test_normative_csv.cpp
   LIBS exotune::controller exotune::params_io
   LABELS golden)
+add_test(NAME cli.design_evaluate
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/evaluate_cli.sh ${CMAKE_BINARY_DIR}/bin ${CMAKE_SOURCE_DIR})
+set_tests_properties(cli.design_evaluate PROPERTIES LABELS integration)
