@@ -18,6 +18,7 @@ add_library(exotune_device STATIC
   src/status.cpp
   src/posix_serial_port.cpp
   src/mip_stream.cpp
+  src/socketcan_bus.cpp
 )
 add_library(exotune::device ALIAS exotune_device)
 target_include_directories(exotune_device PUBLIC

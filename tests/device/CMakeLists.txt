@@ -20,3 +20,15 @@ exotune_add_test(NAME exotune_test_device_serial
   SOURCES serial_pty_test.cpp
   LIBS exotune::device exotune::device_sim util Threads::Threads
   LABELS "integration")
+
+# SocketCAN, on a real kernel CAN stack: the binary runs inside a Debian kernel under
+# qemu (qemu_can_test.sh). Not a discovered gtest: it cannot run on this host's kernel.
+add_executable(exotune_test_device_socketcan socketcan_test.cpp)
+target_link_libraries(exotune_test_device_socketcan PRIVATE
+  exotune::device GTest::gtest GTest::gtest_main Threads::Threads)
+target_compile_options(exotune_test_device_socketcan PRIVATE ${EXOTUNE_WARNINGS})
+add_test(NAME device.socketcan_in_qemu
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/qemu_can_test.sh $<TARGET_FILE:exotune_test_device_socketcan>)
+set_tests_properties(device.socketcan_in_qemu PROPERTIES
+  SKIP_RETURN_CODE 77 TIMEOUT 200 LABELS "integration"
+  ENVIRONMENT "EXOTUNE_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
