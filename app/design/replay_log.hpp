@@ -4,9 +4,9 @@
 // A log is a header line of column names, then one row per tick at a constant rate.
 // `time_s` comes first; the other columns may come in any order and unknown columns
 // are ignored by the reader. Lines starting with '#' before the header are comments
-// (the writer puts provenance there). Numbers are written in the shortest form that
-// reads back to the same double (std::to_chars), so a replay sees exactly the values
-// the law saw on the device.
+// (the writer puts the format and the loop rate there: "# rate_hz=250"). Numbers are written in the
+// shortest form that reads back to the same double (std::to_chars), so a replay sees exactly the
+// values the law saw on the device.
 //
 // The writer is header-only and depends on the law's types only, so the daemon
 // (exotune-controller --record-inputs) can include it without linking the design tool.
@@ -53,19 +53,29 @@ inline constexpr std::array<std::string_view, 2> kTauCmd = {"tau_cmd_l_Nm", "tau
 // The columns the daemon records, in this order. No hip_vel_* or heel_strike_*: on the
 // device the law differentiates and the detector runs.
 inline constexpr std::array<std::string_view, 14> kRecordColumns = {
-    col::kTime,          col::kDt,          col::kThigh[0],       col::kThigh[1],
-    col::kTorso,         col::kAccelNormal[0], col::kAccelNormal[1], col::kAccelVerticalTorso,
-    col::kThighValid[0], col::kThighValid[1], col::kTorsoValid,    col::kEstop,
-    col::kTauCmd[0],     col::kTauCmd[1]};
+    col::kTime,           col::kDt,
+    col::kThigh[0],       col::kThigh[1],
+    col::kTorso,          col::kAccelNormal[0],
+    col::kAccelNormal[1], col::kAccelVerticalTorso,
+    col::kThighValid[0],  col::kThighValid[1],
+    col::kTorsoValid,     col::kEstop,
+    col::kTauCmd[0],      col::kTauCmd[1]};
 
 // Upper bound of one formatted row: 10 doubles of at most 24 characters, 4 flags, 13
 // commas and a newline.
 inline constexpr std::size_t kMaxRecordRowChars = 10 * 24 + 4 + 13 + 1;
 
-// Writes the header line (with its newline) into buf; returns its length, or 0 if cap is
-// too small.
-inline std::size_t FormatRecordHeader(char* buf, std::size_t cap) noexcept {
+// Writes the preamble and the header line into buf: a comment naming the format, the
+// loop rate the law's filters were designed for ("# rate_hz=250": the replay builds its
+// controller at exactly this rate, which the time stamps' jitter would blur), then the
+// column names. Returns the length, or 0 if cap is too small (256 is enough).
+inline std::size_t FormatRecordHeader(double rate_hz, char* buf, std::size_t cap) noexcept {
+  constexpr std::string_view kIntro = "# exotune replay log (app/design/REPLAY.md)\n# rate_hz=";
   std::size_t n = 0;
+  if (cap < kIntro.size() + 32) return 0;
+  for (char c : kIntro) buf[n++] = c;
+  n = static_cast<std::size_t>(std::to_chars(buf + n, buf + cap, rate_hz).ptr - buf);
+  buf[n++] = '\n';
   for (std::size_t i = 0; i < kRecordColumns.size(); ++i) {
     const std::string_view name = kRecordColumns[i];
     if (n + name.size() + 1 > cap) return 0;

@@ -1,0 +1,184 @@
+#include "replay_run.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cstring>
+#include <stdexcept>
+
+namespace exotune::replay {
+namespace ctl = exotune::controller;
+
+Replay::Replay(const InputLog& log, const ctl::ParamSet& params, const RunOptions& options)
+    : log_(&log), controller_(log.rate_hz, params), dt_s_(1.0 / log.rate_hz) {
+  const auto v = ctl::ValidateSet(params);
+  if (!v.ok()) {
+    throw std::invalid_argument("parameter '" + std::string(ctl::Spec(v.id).name) + "' is " +
+                                std::string(ctl::ToString(v.error)));
+  }
+  if (!controller_.SetBodyMass(options.mass_kg)) {
+    throw std::invalid_argument("body mass " + std::to_string(options.mass_kg) +
+                                " kg refused by the controller (allowed: 20 to 250 kg)");
+  }
+  if (!(options.loa >= 0.0 && options.loa <= 1.0)) {
+    throw std::invalid_argument("level of assistance " + std::to_string(options.loa) +
+                                " is outside [0, 1]");
+  }
+  const double rate_max = params[ctl::ParamId::kOutLoaRateMax];
+  controller_.RequestLoa(options.loa, rate_max);
+  if (!options.settle) return;
+
+  // Hold the first row while the level ramps up, then 1 s more for the filters.
+  const double ramp_s = options.loa / rate_max;
+  settle_ticks_ = static_cast<std::size_t>(std::ceil((ramp_s + 1.0) / dt_s_));
+  const auto dt_us = static_cast<std::uint64_t>(std::llround(dt_s_ * 1e6));
+  for (std::size_t k = 0; k < settle_ticks_; ++k) {
+    Fill(0, k * dt_us);
+    for (auto& hs : in_.heel_strike) hs = hs >= 0 ? 0 : hs;  // no strikes while held
+    controller_.Tick(in_, dt_s_);
+  }
+  settle_span_us_ = settle_ticks_ * dt_us;
+}
+
+std::vector<std::string> OutputColumnNames() {
+  std::vector<std::string> names = {"time_s"};
+  VisitOutputColumns(ctl::ControllerOutput{},
+                     [&](const char* base, int side, const char* unit, const auto&) {
+                       std::string n = base;
+                       if (side >= 0) n += side == 0 ? "_l" : "_r";
+                       n += unit;
+                       names.push_back(std::move(n));
+                     });
+  return names;
+}
+
+CsvWriter::CsvWriter(const std::string& path) : path_(path), buf_(1 << 20) {
+  f_ = std::fopen(path.c_str(), "wb");
+  if (f_ == nullptr) throw std::runtime_error(path + ": cannot create: " + std::strerror(errno));
+  p_ = buf_.data();
+  end_ = buf_.data() + buf_.size();
+}
+
+CsvWriter::~CsvWriter() {
+  if (f_ != nullptr) std::fclose(f_);
+}
+
+void CsvWriter::Header(const std::vector<std::string>& names) {
+  for (const auto& n : names) {
+    Reserve(n.size() + 1);
+    std::memcpy(p_, n.data(), n.size());
+    p_ += n.size();
+    *p_++ = ',';
+  }
+  EndRow();
+}
+
+void CsvWriter::SetDecimals(int n) {
+  if (n > 12) n = 12;
+  decimals_ = n < 0 ? -1 : n;
+  unit_ = 1;
+  for (int i = 0; i < decimals_; ++i) unit_ *= 10;
+  scale_ = static_cast<double>(unit_);
+}
+
+void CsvWriter::Exact(double v) {
+  p_ = std::to_chars(p_, end_, v).ptr;
+  *p_++ = ',';
+}
+
+void CsvWriter::Fixed(double v) {
+  const double scaled = v * scale_;
+  if (!(scaled > -9e18 && scaled < 9e18)) {  // huge or non-finite
+    p_ = std::to_chars(p_, end_, v, std::chars_format::general, 17).ptr;
+    *p_++ = ',';
+    return;
+  }
+  auto x = static_cast<std::int64_t>(scaled < 0.0 ? scaled - 0.5 : scaled + 0.5);
+  if (x < 0) {
+    *p_++ = '-';
+    x = -x;
+  }
+  // All digits of round(|v| * 10^d), two at a time from the end (constant divisors only),
+  // then the point is placed d digits from the right and trailing zeros are dropped.
+  static constexpr char kPairs[] =
+      "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+      "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+      "8081828384858687888990919293949596979899";
+  char tmp[32];
+  char* const e = tmp + sizeof tmp;
+  char* q = e;
+  auto ux = static_cast<std::uint64_t>(x);
+  while (ux >= 100) {
+    const auto r = static_cast<unsigned>(ux % 100);
+    ux /= 100;
+    q -= 2;
+    std::memcpy(q, kPairs + 2 * r, 2);
+  }
+  if (ux >= 10) {
+    q -= 2;
+    std::memcpy(q, kPairs + 2 * ux, 2);
+  } else {
+    *--q = static_cast<char>('0' + ux);
+  }
+  const auto len = static_cast<int>(e - q);
+  const int d = decimals_;
+  const char* frac = e - d;  // the fraction's digits, possibly with leading zeros to add
+  if (len > d) {
+    const auto int_len = static_cast<std::size_t>(len - d);
+    std::memcpy(p_, q, int_len);
+    p_ += int_len;
+  } else {
+    *p_++ = '0';
+  }
+  const char* frac_end = e;
+  while (frac_end > frac && frac_end > q && frac_end[-1] == '0') --frac_end;
+  if (frac_end > frac && frac_end > q) {
+    *p_++ = '.';
+    for (int z = len; z < d; ++z) *p_++ = '0';  // leading zeros of a small fraction
+    const char* from = std::max(frac, static_cast<const char*>(q));
+    const auto n = static_cast<std::size_t>(frac_end - from);
+    std::memcpy(p_, from, n);
+    p_ += n;
+  }
+  *p_++ = ',';
+}
+
+void CsvWriter::Integer(std::uint32_t v) {
+  p_ = std::to_chars(p_, end_, v).ptr;
+  *p_++ = ',';
+}
+
+void CsvWriter::Flush() {
+  const auto n = static_cast<std::size_t>(p_ - buf_.data());
+  if (n > 0 && std::fwrite(buf_.data(), 1, n, f_) != n) {
+    throw std::runtime_error(path_ + ": write error: " + std::strerror(errno));
+  }
+  p_ = buf_.data();
+}
+
+void CsvWriter::Close() {
+  Flush();
+  const int rc = std::fclose(f_);
+  f_ = nullptr;
+  if (rc != 0) throw std::runtime_error(path_ + ": write error: " + std::strerror(errno));
+}
+
+namespace {
+struct RowVisitor {
+  CsvWriter* w;
+  void operator()(const char*, int, const char*, double v) const { w->Number(v); }
+  void operator()(const char*, int, const char*, bool v) const { w->Bit(v); }
+  void operator()(const char*, int, const char*, ctl::Fault v) const {
+    w->Integer(static_cast<std::uint32_t>(v));
+  }
+};
+}  // namespace
+
+void WriteOutputRow(CsvWriter& w, double time_s, const ctl::ControllerOutput& o) {
+  w.Reserve(kMaxOutputRowChars);
+  w.Exact(time_s);
+  VisitOutputColumns(o, RowVisitor{&w});
+  w.EndRow();
+}
+
+}  // namespace exotune::replay

@@ -1,0 +1,245 @@
+// exotune-design replay end to end: the real executable on hand-made logs.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "replay_test_util.hpp"
+
+namespace exotune::replay {
+namespace {
+
+namespace ctl = exotune::controller;
+using ctl::ParamId;
+using test::RunDesign;
+
+const std::vector<std::string> kWalkColumns = {"time_s",
+                                               "thigh_l_rad",
+                                               "thigh_r_rad",
+                                               "torso_rad",
+                                               "accel_normal_l_mps2",
+                                               "accel_normal_r_mps2",
+                                               "accel_vertical_torso_mps2",
+                                               "hip_vel_l_rad_s",
+                                               "hip_vel_r_rad_s",
+                                               "heel_strike_l",
+                                               "heel_strike_r"};
+
+// Walking at 1 s strides: thighs in antiphase, a heel strike at each thigh's peak flexion.
+std::string WalkValue(const std::string& c, int i, double amplitude) {
+  const double t = i / 250.0, w = 6.283185307179586;
+  const double ph = std::fmod(t, 1.0);
+  if (c == "thigh_l_rad") return test::Num(0.1 + amplitude * std::sin(w * t));
+  if (c == "thigh_r_rad") return test::Num(0.1 - amplitude * std::sin(w * t));
+  if (c == "torso_rad") return "0.05";
+  if (c == "hip_vel_l_rad_s") return test::Num(amplitude * w * std::cos(w * t));
+  if (c == "hip_vel_r_rad_s") return test::Num(-amplitude * w * std::cos(w * t));
+  if (c == "heel_strike_l") return i % 250 == 62 ? "1" : "0";
+  if (c == "heel_strike_r") return i % 250 == 187 ? "1" : "0";
+  if (c == "accel_normal_l_mps2") return ph >= 0.25 && ph < 0.26 ? "30" : "0";
+  if (c == "accel_normal_r_mps2") return ph >= 0.75 && ph < 0.76 ? "30" : "0";
+  return "9.81";
+}
+
+std::string WalkLog(int rows, double amplitude = 0.35,
+                    const std::vector<std::string>& cols = kWalkColumns) {
+  return test::MakeLog(cols, rows, [&](const std::string& c, int i) {
+    return c == "note" ? std::string("x") : WalkValue(c, i, amplitude);
+  });
+}
+
+bool Contains(const std::string& hay, const std::string& needle) {
+  return hay.find(needle) != std::string::npos;
+}
+
+class ReplayCli : public ::testing::Test {
+ protected:
+  void SetUp() override { test::WriteParams(dir_.File("a.json"), ctl::ParamSet::Defaults()); }
+  std::string F(const std::string& n) const { return dir_.File(n); }
+  test::RunResult Replay(const std::string& log_text, std::vector<std::string> extra = {}) {
+    test::WriteText(F("log.csv"), log_text);
+    std::vector<std::string> args = {"replay",     "--params", F("a.json"), "--input",
+                                     F("log.csv"), "--out",    F("out.csv")};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return RunDesign(args, dir_.File(""));
+  }
+  test::TempDir dir_;
+};
+
+TEST_F(ReplayCli, WritesOneRowPerInputRowWithEveryIntermediate) {
+  const auto r = Replay(WalkLog(1000), {"--mass", "75", "--loa", "0.5"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto out = test::ReadCsv(F("out.csv"));
+  EXPECT_EQ(out.rows(), 1000u);
+  EXPECT_EQ(out.names.front(), "time_s");
+  EXPECT_EQ(out.names.size(), 51u);
+  EXPECT_EQ(out["time_s"][999], 999 / 250.0);
+  EXPECT_NEAR(out["loa"][999], 0.1 * 0.004 * 1000, 1e-12);  // still ramping at 0.1/s
+  EXPECT_EQ(out["heel_strike_l"][62], 1.0);
+  EXPECT_EQ(out["heel_strike_l"][63], 0.0);
+  EXPECT_TRUE(Contains(r.err, "1000 rows at 250 Hz")) << r.err;
+}
+
+TEST_F(ReplayCli, ColumnOrderAndUnknownColumnsDoNotChangeTheOutput) {
+  ASSERT_EQ(Replay(WalkLog(300)).status, 0);
+  const std::string canonical = test::ReadText(F("out.csv"));
+  std::vector<std::string> shuffled(kWalkColumns.rbegin(), kWalkColumns.rend() - 1);
+  shuffled.insert(shuffled.begin(), "time_s");
+  shuffled.insert(shuffled.begin() + 3, "note");
+  const auto r = Replay(WalkLog(300, 0.35, shuffled));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(test::ReadText(F("out.csv")), canonical);
+}
+
+TEST_F(ReplayCli, WithoutParamsItUsesTheDefaultsAndSaysSo) {
+  test::WriteText(F("log.csv"), WalkLog(10));
+  const auto r = RunDesign({"replay", "--input", F("log.csv"), "--out", F("out.csv")}, F(""));
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(Contains(r.err, "defaults")) << r.err;
+}
+
+TEST_F(ReplayCli, MissingColumnExitsWith2AndNamesIt) {
+  std::vector<std::string> cols = kWalkColumns;
+  cols.erase(cols.begin() + 3);  // torso_rad
+  const auto r = Replay(WalkLog(10, 0.35, cols));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(Contains(r.err, "column 'torso_rad': missing required column")) << r.err;
+}
+
+TEST_F(ReplayCli, NonMonotonicTimeExitsWith2AndNamesTheLine) {
+  std::string text = WalkLog(10);
+  test::SetField(text, 7, 0, "0.001");
+  const auto r = Replay(text);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(Contains(r.err, "line 7, column 'time_s': time does not increase")) << r.err;
+}
+
+TEST_F(ReplayCli, VaryingRateExitsWith2AndNamesTheLine) {
+  std::string text = WalkLog(100);
+  for (std::size_t line = 62; line <= 101; ++line) {  // rows 60 on at 125 Hz
+    test::SetField(text, line, 0, test::Num(59 / 250.0 + static_cast<double>(line - 61) / 125.0));
+  }
+  const auto r = Replay(text);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(Contains(r.err, "line 62, column 'time_s': varying rate")) << r.err;
+}
+
+TEST_F(ReplayCli, NonFiniteValueExitsWith2AndNamesRowAndColumn) {
+  std::string text = WalkLog(10);
+  test::SetField(text, 5, 4, "-inf");  // accel_normal_l_mps2
+  const auto r = Replay(text);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(Contains(r.err, "line 5, column 'accel_normal_l_mps2': non-finite value -inf"))
+      << r.err;
+}
+
+TEST_F(ReplayCli, NanAsFaultReplaysTheFaultTheDeviceWouldLatch) {
+  std::string text = WalkLog(100);
+  test::SetField(text, 42, 1, "nan");  // thigh_l_rad at row 40
+  const auto r = Replay(text, {"--nan-as-fault"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(Contains(r.err, "non-finite sensor value (32) latched at line 42")) << r.err;
+  const auto out = test::ReadCsv(F("out.csv"));
+  EXPECT_EQ(out["fault"][39], 0.0);
+  EXPECT_EQ(out["fault"][40], 32.0);
+  EXPECT_EQ(out["fault"][99], 32.0);
+}
+
+TEST_F(ReplayCli, BadUsageExitsWith2) {
+  EXPECT_EQ(RunDesign({"replay", "--out", F("out.csv")}, F("")).status, 2);  // no --input
+  test::WriteText(F("log.csv"), WalkLog(10));
+  EXPECT_EQ(
+      RunDesign({"replay", "--input", F("log.csv"), "--out", F("o.csv"), "--bogus"}, F("")).status,
+      2);
+  EXPECT_EQ(
+      RunDesign({"replay", "--input", F("log.csv"), "--out", F("o.csv"), "--mass", "5"}, F(""))
+          .status,
+      2);
+}
+
+TEST_F(ReplayCli, CheckRecordedFailsWhenTheLogsTorquesAreNotReproduced) {
+  std::vector<std::string> cols = kWalkColumns;
+  cols.insert(cols.end(), {"tau_cmd_l_Nm", "tau_cmd_r_Nm"});
+  const std::string text = test::MakeLog(cols, 50, [](const std::string& c, int i) {
+    return c.rfind("tau_cmd", 0) == 0 ? std::string("1") : WalkValue(c, i, 0.35);
+  });
+  const auto r = Replay(text, {"--check-recorded"});
+  EXPECT_EQ(r.status, 1);
+  EXPECT_TRUE(Contains(r.err, "differ from the replay from line 2")) << r.err;
+}
+
+class ReplayCompareCli : public ReplayCli {
+ protected:
+  // Compare the defaults (A) with `b` on `log`; the summary JSON, or null if unreadable.
+  nlohmann::json Compare(const std::string& log, const ctl::ParamSet& b, test::RunResult* r) {
+    test::WriteParams(F("b.json"), b);
+    *r = Replay(log, {"--compare", F("b.json"), "--summary-json", F("summary.json"), "--mass", "40",
+                      "--loa", "0.5", "--settle"});
+    return nlohmann::json::parse(test::ReadText(F("summary.json")), nullptr, false);
+  }
+};
+
+TEST_F(ReplayCompareCli, TheSameProfileTwiceGivesIdenticalSummaries) {
+  test::RunResult r;
+  const auto s = Compare(WalkLog(2500, 0.2), ctl::ParamSet::Defaults(), &r);
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* side : {"left", "right"}) {
+    EXPECT_EQ(s[side]["a"], s[side]["b"]) << side;
+    EXPECT_NEAR(s[side]["cosine_similarity"].get<double>(), 1.0, 1e-12);
+    EXPECT_EQ(s[side]["a"]["strides"], 9);  // 10 strikes in 10 s
+  }
+  EXPECT_EQ(s["strides_from"], "heel_strike columns");
+  EXPECT_TRUE(Contains(r.out, "cosine similarity")) << r.out;
+}
+
+TEST_F(ReplayCompareCli, DoubledSpringsDoubleTorquePeaksAndWork) {
+  // Every law torque is linear in the stiffnesses, and nothing clips at this mass, level
+  // and amplitude: B's commanded torque is exactly twice A's.
+  auto b = ctl::ParamSet::Defaults();
+  for (ParamId id : {ParamId::kGaitKExtLeft, ParamId::kGaitKExtRight, ParamId::kGaitKFlexLeft,
+                     ParamId::kGaitKFlexRight, ParamId::kStsKLeft, ParamId::kStsKRight}) {
+    b[id] *= 2.0;
+  }
+  test::RunResult r;
+  const auto s = Compare(WalkLog(2500, 0.2), b, &r);
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* side : {"left", "right"}) {
+    const auto& a = s[side]["a"];
+    const auto& bb = s[side]["b"];
+    EXPECT_LT(a["peak_ext_Nm"].get<double>(), 0.0);
+    EXPECT_GT(a["peak_flex_Nm"].get<double>(), 0.0);
+    EXPECT_LT(bb["peak_flex_Nm"].get<double>(), 22.0);
+    for (const char* k : {"peak_ext_Nm", "peak_flex_Nm", "pos_work_J_per_stride",
+                          "neg_work_J_per_stride", "pos_work_J", "neg_work_J"}) {
+      EXPECT_NEAR(bb[k].get<double>(), 2.0 * a[k].get<double>(),
+                  1e-9 * std::abs(a[k].get<double>()))
+          << side << " " << k;
+    }
+    EXPECT_NEAR(s[side]["cosine_similarity"].get<double>(), 1.0, 1e-12);
+  }
+  const auto out = test::ReadCsv(F("out.csv"));
+  ASSERT_EQ(out.rows(), 2500u);
+  for (std::size_t i = 0; i < out.rows(); ++i) {
+    ASSERT_NEAR(out["b_tau_cmd_l_Nm"][i], 2.0 * out["a_tau_cmd_l_Nm"][i], 1e-9);
+    ASSERT_NEAR(out["b_power_r_W"][i], 2.0 * out["a_power_r_W"][i], 1e-9);
+    ASSERT_NEAR(out["a_power_l_W"][i], out["a_tau_cmd_l_Nm"][i] * out["hip_vel_l_rad_s"][i], 1e-9);
+  }
+}
+
+TEST_F(ReplayCompareCli, SwitchedOffSpringsGiveZeroTorqueAndNoSimilarity) {
+  auto b = ctl::ParamSet::Defaults();
+  for (ParamId id : {ParamId::kGaitKExtLeft, ParamId::kGaitKExtRight, ParamId::kGaitKFlexLeft,
+                     ParamId::kGaitKFlexRight, ParamId::kStsKLeft, ParamId::kStsKRight}) {
+    b[id] = 0.0;
+  }
+  test::RunResult r;
+  const auto s = Compare(WalkLog(500, 0.2), b, &r);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(s["left"]["b"]["peak_ext_Nm"], 0.0);
+  EXPECT_EQ(s["left"]["b"]["pos_work_J"], 0.0);
+  EXPECT_TRUE(s["left"]["cosine_similarity"].is_null());  // NaN: B is all zero
+}
+
+}  // namespace
+}  // namespace exotune::replay

@@ -1,0 +1,358 @@
+// The replay loop over hand-made logs with answers computed here from DESIGN.md section 3,
+// and the bit-for-bit round trip through the daemon's log writer.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <exotune/controller/controller.hpp>
+#include <functional>
+#include <set>
+#include <string>
+
+#include "replay_input.hpp"
+#include "replay_log.hpp"
+#include "replay_run.hpp"
+#include "replay_test_util.hpp"
+
+namespace exotune::replay {
+namespace {
+
+namespace ctl = exotune::controller;
+using ctl::ParamId;
+using test::MakeLog;
+
+constexpr double kTol = 1e-12;
+const ctl::ParamSet kDefaults = ctl::ParamSet::Defaults();
+
+// sigma(x; w, phi) = 1 / (1 + exp(-w x + phi)), written out independently of the law.
+double Sigma(double x, double w, double phi) { return 1.0 / (1.0 + std::exp(-w * x + phi)); }
+
+// A constant pose with given hip velocities; no heel strikes (constant accelerations).
+struct Pose {
+  double thigh_l = 0.5, thigh_r = -0.2, torso = 0.1, vel_l = 0.4, vel_r = -0.3;
+};
+
+InputLog PoseLog(const Pose& p, int rows, std::vector<std::string> extra = {},
+                 std::function<std::string(const std::string&, int)> extra_value = nullptr) {
+  std::vector<std::string> cols = {"time_s",
+                                   "thigh_l_rad",
+                                   "thigh_r_rad",
+                                   "torso_rad",
+                                   "accel_normal_l_mps2",
+                                   "accel_normal_r_mps2",
+                                   "accel_vertical_torso_mps2",
+                                   "hip_vel_l_rad_s",
+                                   "hip_vel_r_rad_s"};
+  cols.insert(cols.end(), extra.begin(), extra.end());
+  auto value = [&](const std::string& c, int i) -> std::string {
+    if (extra_value) {
+      const std::string v = extra_value(c, i);
+      if (!v.empty()) return v;
+    }
+    if (c == "thigh_l_rad") return test::Num(p.thigh_l);
+    if (c == "thigh_r_rad") return test::Num(p.thigh_r);
+    if (c == "torso_rad") return test::Num(p.torso);
+    if (c == "hip_vel_l_rad_s") return test::Num(p.vel_l);
+    if (c == "hip_vel_r_rad_s") return test::Num(p.vel_r);
+    if (c == "accel_vertical_torso_mps2") return "9.81";
+    return "0";
+  };
+  ReadOptions o;
+  o.nan_as_fault = true;
+  return ParseInputLog(MakeLog(cols, rows, value), "pose.csv", o);
+}
+
+RunOptions Options(double mass_kg, double loa, bool settle = false) {
+  RunOptions o;
+  o.mass_kg = mass_kg;
+  o.loa = loa;
+  o.settle = settle;
+  return o;
+}
+
+TEST(ReplayRun, BasisLayerAndBlendMatchHandComputedValues) {
+  const Pose pose;
+  const auto log = PoseLog(pose, 20);
+  Replay replay(log, kDefaults, Options(80.0, 1.0));
+  ctl::ControllerOutput o;
+  for (std::size_t i = 0; i < log.rows; ++i) o = replay.Step(i);
+
+  const double p = kDefaults[ParamId::kGaitPhiExt];  // 0 with the defaults
+  const double hip_l = pose.thigh_l + pose.torso, hip_r = pose.thigh_r + pose.torso;
+  // Left: flexed beyond both equilibria, so only the extension spring acts.
+  const auto& l = o.side[0];
+  EXPECT_NEAR(l.hip_rad, 0.6, kTol);
+  EXPECT_NEAR(l.hip_vel_rad_s, 0.4, kTol);  // the given velocity, as is
+  EXPECT_NEAR(l.tau_ext, 1.2 * (0.05 - hip_l), kTol);
+  EXPECT_NEAR(l.tau_flex, 0.0, kTol);
+  EXPECT_NEAR(l.eta_ext, Sigma(0.4, -3.0, p), kTol);
+  EXPECT_NEAR(l.eta_flex, Sigma(0.4, 3.0, 0.0), kTol);
+  EXPECT_NEAR(l.tau_gait, l.eta_ext * 1.2 * (0.05 - hip_l), kTol);
+  EXPECT_NEAR(l.tau_sts, -0.7 * pose.thigh_l, kTol);
+  EXPECT_NEAR(l.eta_sts_vel, Sigma(0.4, -4.0, 0.0), kTol);
+  EXPECT_NEAR(l.eta_sts_torso, Sigma(0.1, 20.0, 2.0), kTol);  // = 0.5
+  EXPECT_NEAR(l.tau_sts_mod, -0.7 * 0.5 * Sigma(0.4, -4.0, 0.0) * 0.5, kTol);
+  // Right: extended below both equilibria, so only the flexion spring acts.
+  const auto& r = o.side[1];
+  EXPECT_NEAR(r.tau_ext, 0.0, kTol);
+  EXPECT_NEAR(r.tau_flex, 1.5 * (0.17 - hip_r), kTol);
+  EXPECT_NEAR(r.tau_gait, Sigma(-0.3, 3.0, 0.0) * 1.5 * (0.17 - hip_r), kTol);
+  EXPECT_NEAR(r.tau_sts, 0.0, kTol);  // min(0, -k * (-0.2)) = 0
+  // Blend: thighs 0.7 rad apart and still, so beta = sigma(0.7; -20, -3) (EMA of a constant).
+  const double beta = Sigma(0.7, -20.0, -3.0);
+  EXPECT_NEAR(o.theta_diff_rad, 0.7, kTol);
+  EXPECT_NEAR(o.beta_raw, beta, kTol);
+  EXPECT_NEAR(o.beta, beta, kTol);
+  // No heel strike: no attenuation.
+  EXPECT_EQ(l.alpha, 0.0);
+  EXPECT_EQ(l.attenuation, 1.0);
+  EXPECT_NEAR(l.tau_gait_mod, l.tau_gait, kTol);
+  EXPECT_NEAR(l.tau_act, beta * l.tau_sts_mod + (1.0 - beta) * l.tau_gait_mod, kTol);
+  // Scaled by mass and the level of assistance in use.
+  EXPECT_NEAR(l.tau_scaled_Nm, l.tau_act * 80.0 * o.loa, kTol);
+  EXPECT_NEAR(r.tau_scaled_Nm, r.tau_act * 80.0 * o.loa, kTol);
+}
+
+TEST(ReplayRun, LevelOfAssistanceRampsFromZeroAtTheMaximumRate) {
+  const auto log = PoseLog(Pose{}, 100);
+  Replay replay(log, kDefaults, Options(70.0, 0.6));
+  const double step = kDefaults[ParamId::kOutLoaRateMax] * test::kDt_s;  // 0.1/s * 4 ms
+  for (std::size_t i = 0; i < log.rows; ++i) {
+    const auto& o = replay.Step(i);
+    ASSERT_NEAR(o.loa, step * static_cast<double>(i + 1), 1e-12) << "row " << i;
+    ASSERT_EQ(o.loa_target, 0.6);
+  }
+}
+
+TEST(ReplayRun, SettleStartsTheFirstRowAtTheRequestedLevel) {
+  const auto log = PoseLog(Pose{}, 10);
+  Replay replay(log, kDefaults, Options(70.0, 0.6, /*settle=*/true));
+  EXPECT_EQ(replay.settle_ticks(), 1750u);  // (0.6 / 0.1 s + 1 s) / 4 ms
+  const auto& o = replay.Step(0);
+  EXPECT_EQ(o.loa, 0.6);
+  // The 5 Hz filter has settled on the held pose: filtered == scaled.
+  EXPECT_NEAR(o.side[0].tau_filtered_Nm, o.side[0].tau_scaled_Nm, 1e-9);
+}
+
+// Heel strikes given by the log, thighs 0.2 rad apart.
+InputLog StrikeLog(double thigh_l, double thigh_r, int strike_row, int rows) {
+  std::vector<std::string> cols = {"time_s",        "thigh_l_rad",     "thigh_r_rad",
+                                   "torso_rad",     "hip_vel_l_rad_s", "hip_vel_r_rad_s",
+                                   "heel_strike_l", "heel_strike_r"};
+  auto value = [&](const std::string& c, int i) -> std::string {
+    if (c == "thigh_l_rad") return test::Num(thigh_l);
+    if (c == "thigh_r_rad") return test::Num(thigh_r);
+    if (c == "heel_strike_l") return i == strike_row ? "1" : "0";
+    return "0";
+  };
+  return ParseInputLog(MakeLog(cols, rows, value), "strikes.csv", {});
+}
+
+TEST(ReplayRun, AGivenHeelStrikeSetsAlphaFromTheInterThighAngle) {
+  const auto log = StrikeLog(0.3, 0.1, 10, 30);
+  Replay replay(log, kDefaults, Options(70.0, 1.0));
+  for (std::size_t i = 0; i < log.rows; ++i) {
+    const auto& o = replay.Step(i);
+    const auto& l = o.side[0];
+    ASSERT_EQ(l.heel_strike, i == 10) << "row " << i;
+    ASSERT_FALSE(o.side[1].heel_strike);
+    // alpha = sigma(|0.2|; -25, -5) = sigma at its midpoint = 0.5; 1 - 0.8 * 0.5 = 0.6.
+    const double alpha = i >= 10 ? 0.5 : 0.0;
+    ASSERT_NEAR(l.alpha, alpha, kTol) << "row " << i;
+    ASSERT_NEAR(l.attenuation, 1.0 - 0.8 * alpha, kTol);
+    ASSERT_EQ(o.side[1].alpha, 0.0);
+    // hip 0.3: tau_gait = 0.5 * 1.2 * (0.05 - 0.3) = -0.15, extension: attenuated.
+    ASSERT_NEAR(l.tau_gait, -0.15, kTol);
+    ASSERT_NEAR(l.tau_gait_mod, (1.0 - 0.8 * alpha) * -0.15, kTol);
+  }
+}
+
+TEST(ReplayRun, AThighOutsideTheSafeguardRangeAtTheStrikeGivesNoAttenuation) {
+  const auto log = StrikeLog(0.6, 0.4, 5, 10);  // 0.6 rad > descent.thigh_max 0.52
+  Replay replay(log, kDefaults, Options(70.0, 1.0));
+  for (std::size_t i = 0; i < log.rows; ++i) {
+    const auto& o = replay.Step(i);
+    ASSERT_EQ(o.side[0].heel_strike, i == 5);
+    ASSERT_EQ(o.side[0].alpha, 0.0);
+  }
+}
+
+TEST(ReplayRun, NanAsFaultLatchesTheNonFiniteInputFaultAndRampsToZero) {
+  auto nan_torso = [](const std::string& c, int i) -> std::string {
+    return c == "torso_rad" && i == 300 ? "nan" : "";
+  };
+  const auto log = PoseLog(Pose{}, 400, {}, nan_torso);
+  Replay replay(log, kDefaults, Options(70.0, 0.5, true));
+  const std::size_t ramp_ticks =
+      static_cast<std::size_t>(kDefaults[ParamId::kSafetyFaultRamp] / test::kDt_s);  // 50
+  for (std::size_t i = 0; i < log.rows; ++i) {
+    const auto& o = replay.Step(i);
+    ASSERT_EQ(o.fault, i < 300 ? ctl::Fault::kNone : ctl::Fault::kNonFiniteInput) << "row " << i;
+    if (i < 300) {
+      ASSERT_NE(o.side[0].tau_cmd_Nm, 0.0);
+    }
+    if (i > 300 + ramp_ticks) {
+      ASSERT_EQ(o.side[0].tau_cmd_Nm, 0.0) << "row " << i;
+    }
+  }
+}
+
+TEST(ReplayRun, NanAsFaultInAGivenVelocityLatchesTheSameFault) {
+  auto nan_vel = [](const std::string& c, int i) -> std::string {
+    return c == "hip_vel_r_rad_s" && i == 3 ? "nan" : "";
+  };
+  const auto log = PoseLog(Pose{}, 6, {}, nan_vel);
+  Replay replay(log, kDefaults, Options(70.0, 1.0));
+  for (std::size_t i = 0; i < log.rows; ++i) {
+    EXPECT_EQ(replay.Step(i).fault, i < 3 ? ctl::Fault::kNone : ctl::Fault::kNonFiniteInput);
+  }
+}
+
+TEST(ReplayRun, EstopColumnLatchesTheEstopFault) {
+  auto estop = [](const std::string& c, int i) -> std::string {
+    return c == "estop" ? (i >= 4 ? "1" : "0") : "";
+  };
+  const auto log = PoseLog(Pose{}, 6, {"estop"}, estop);
+  Replay replay(log, kDefaults, Options(70.0, 1.0));
+  for (std::size_t i = 0; i < log.rows; ++i) {
+    EXPECT_EQ(replay.Step(i).fault, i < 4 ? ctl::Fault::kNone : ctl::Fault::kEstop);
+  }
+}
+
+TEST(ReplayRun, AHeldThighSampleGoesStaleAfterTheTimeout) {
+  auto held = [](const std::string& c, int i) -> std::string {
+    return c == "thigh_l_valid" ? (i >= 10 ? "0" : "1") : "";
+  };
+  const auto log = PoseLog(Pose{}, 20, {"thigh_l_valid"}, held);
+  Replay replay(log, kDefaults, Options(70.0, 1.0));
+  // Last fresh sample at row 9; stale once more than 20 ms old: row 15 (24 ms).
+  for (std::size_t i = 0; i < log.rows; ++i) {
+    EXPECT_EQ(replay.Step(i).fault, i < 15 ? ctl::Fault::kNone : ctl::Fault::kImuStaleLeft)
+        << "row " << i;
+  }
+}
+
+TEST(ReplayRun, RefusesAMassOrLevelTheControllerWouldRefuse) {
+  const auto log = PoseLog(Pose{}, 3);
+  EXPECT_THROW(Replay(log, kDefaults, Options(10.0, 1.0)), std::invalid_argument);
+  EXPECT_THROW(Replay(log, kDefaults, Options(70.0, 1.5)), std::invalid_argument);
+  auto bad = kDefaults;
+  bad[ParamId::kGaitKExtLeft] = -1.0;
+  EXPECT_THROW(Replay(log, bad, Options(70.0, 1.0)), std::invalid_argument);
+}
+
+// The daemon's side: run the law on gait-like inputs with a jittery clock and dropped
+// samples, record every tick with the header-only writer, then replay the recording.
+TEST(ReplayRun, ALogRecordedWithTheWriterReplaysBitForBit) {
+  ctl::ParamSet params = kDefaults;
+  params[ParamId::kOutTorqueLimit] = 18.0;
+  ctl::Controller daemon(250.0, params);
+  ASSERT_TRUE(daemon.SetBodyMass(63.5));
+  daemon.RequestLoa(0.8, params[ParamId::kOutLoaRateMax]);
+
+  char buf[4096];
+  std::string text(buf, FormatRecordHeader(250.0, buf, sizeof buf));
+  ASSERT_FALSE(text.empty());
+  std::uint64_t t_us = 3'600'000'000;  // an hour after boot
+  const int kTicks = 5000;
+  for (int k = 0; k < kTicks; ++k) {
+    const std::uint64_t step_us = 4000 + static_cast<std::uint64_t>((k * 37) % 7) * 20 - 60;
+    t_us += step_us;
+    const double t = static_cast<double>(k) * 0.004;
+    ctl::ControllerInput in;
+    in.t_us = t_us;
+    const double ph = std::fmod(t, 1.1) / 1.1;
+    for (std::size_t s = 0; s < 2; ++s) {
+      auto& th = in.thigh[s];
+      th.angle_rad = 0.15 + 0.4 * std::sin(6.283185307179586 * (ph + 0.5 * static_cast<double>(s)));
+      th.accel_normal_mps2 = std::fmod(ph + 0.5 * static_cast<double>(s), 1.0) < 0.02 ? 25.0 : 0.3;
+      th.valid = (k % 97) != static_cast<int>(13 + 40 * s);  // a dropped sample now and then
+      th.t_sample_us = t_us;
+    }
+    in.torso.angle_rad = 0.08 + 0.03 * std::sin(12.566 * t);
+    in.torso.accel_vertical_mps2 = 9.81 + (ph < 0.02 ? 4.0 : 0.0);
+    in.torso.valid = true;
+    in.torso.t_sample_us = t_us;
+    const double dt_s = static_cast<double>(step_us) * 1e-6;
+    const auto out = daemon.Tick(in, dt_s);
+    const std::size_t n = FormatRecordRow(in, dt_s, out, buf, sizeof buf);
+    ASSERT_GT(n, 0u);
+    text.append(buf, n);
+  }
+
+  const auto log = ParseInputLog(text, "recorded.csv", {});
+  ASSERT_EQ(log.rows, static_cast<std::size_t>(kTicks));
+  EXPECT_TRUE(log.rate_declared);
+  EXPECT_EQ(log.rate_hz, 250.0);
+  Replay replay(log, params, Options(63.5, 0.8));
+  std::size_t strikes = 0;
+  for (std::size_t i = 0; i < log.rows; ++i) {
+    const auto& o = replay.Step(i);
+    strikes += o.side[0].heel_strike;
+    ASSERT_EQ(o.side[0].tau_cmd_Nm, log.recorded_tau_cmd_Nm[0][i]) << "row " << i;
+    ASSERT_EQ(o.side[1].tau_cmd_Nm, log.recorded_tau_cmd_Nm[1][i]) << "row " << i;
+  }
+  EXPECT_GT(strikes, 5u);  // the detector ran (the round trip covers it)
+  EXPECT_EQ(replay.controller().fault(), ctl::Fault::kNone);
+}
+
+TEST(ReplayOutput, HeaderHasTimeFirstAndEveryIntermediateWithUnits) {
+  const auto names = OutputColumnNames();
+  ASSERT_FALSE(names.empty());
+  EXPECT_EQ(names.front(), "time_s");
+  for (const char* want : {"hip_l_rad",
+                           "hip_vel_r_rad_s",
+                           "tau_ext_l_Nm_per_kg",
+                           "tau_flex_r_Nm_per_kg",
+                           "eta_ext_l",
+                           "eta_flex_r",
+                           "tau_gait_l_Nm_per_kg",
+                           "tau_sts_r_Nm_per_kg",
+                           "eta_sts_vel_l",
+                           "eta_sts_torso_r",
+                           "tau_sts_mod_l_Nm_per_kg",
+                           "tau_gait_mod_r_Nm_per_kg",
+                           "tau_act_l_Nm_per_kg",
+                           "tau_scaled_r_Nm",
+                           "tau_filtered_l_Nm",
+                           "tau_cmd_r_Nm",
+                           "alpha_l",
+                           "attenuation_r",
+                           "heel_strike_l",
+                           "limit_r",
+                           "beta_raw",
+                           "beta",
+                           "loa",
+                           "fault",
+                           "limit",
+                           "theta_diff_rad",
+                           "quiet_time_s"}) {
+    EXPECT_NE(std::find(names.begin(), names.end(), want), names.end()) << want;
+  }
+  std::set<std::string> unique(names.begin(), names.end());
+  EXPECT_EQ(unique.size(), names.size());
+}
+
+TEST(ReplayOutput, WritesExactNumbersByDefaultAndRoundedOnesOnRequest) {
+  test::TempDir dir;
+  const std::vector<double> values = {0.1 + 0.2,  -1.25,    0.0,   1e-7,  123456.789,
+                                      -0.0000024, 2.5e-300, 1e300, -0.96, 7.0};
+  {
+    CsvWriter w(dir.File("exact.csv"));
+    for (double v : values) w.Number(v);
+    w.EndRow();
+    w.Close();
+    CsvWriter r(dir.File("rounded.csv"));
+    r.SetDecimals(6);
+    for (double v : values) r.Number(v);
+    r.EndRow();
+    r.Close();
+  }
+  EXPECT_EQ(test::ReadText(dir.File("exact.csv")),
+            "0.30000000000000004,-1.25,0,1e-07,123456.789,-2.4e-06,2.5e-300,1e+300,-0.96,7\n");
+  EXPECT_EQ(test::ReadText(dir.File("rounded.csv")),
+            "0.3,-1.25,0,0,123456.789,-0.000002,0,1.0000000000000001e+300,-0.96,7\n");
+}
+
+}  // namespace
+}  // namespace exotune::replay
