@@ -69,7 +69,13 @@ ParsedCanLine ParseCansend(std::string_view tok) {
   std::string_view data = tok.substr(hash + 1);
   if (!data.empty() && data[0] == '#') return Fail("CAN FD frames are not supported");
   if (!data.empty() && (data[0] == 'R' || data[0] == 'r')) {
+    // `#R` or `#R{len}` (can-utils: a remote frame with a data length code).
     r.frame.rtr = true;
+    if (data.size() == 2 && data[1] >= '0' && data[1] <= '8') {
+      r.frame.dlc = static_cast<std::uint8_t>(data[1] - '0');
+    } else if (data.size() != 1) {
+      return Fail("bad remote frame length '" + std::string(data) + "'");
+    }
     return r;
   }
   std::size_t n = 0;
@@ -97,7 +103,7 @@ std::string FormatCansend(const CanFrame& f) {
   int n = f.extended ? std::snprintf(buf, sizeof buf, "%08X#", f.id & CanFrame::kMaxExtendedId)
                      : std::snprintf(buf, sizeof buf, "%03X#", f.id & CanFrame::kMaxStandardId);
   std::string s(buf, static_cast<std::size_t>(n));
-  if (f.rtr) return s + "R";
+  if (f.rtr) return f.dlc == 0 ? s + "R" : s + "R" + std::to_string(f.dlc > 8 ? 8 : f.dlc);
   for (std::size_t i = 0; i < f.dlc && i < 8; ++i) {
     std::snprintf(buf, sizeof buf, "%02X", f.data[i]);
     s += buf;

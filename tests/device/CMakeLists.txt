@@ -32,3 +32,10 @@ add_test(NAME device.socketcan_in_qemu
 set_tests_properties(device.socketcan_in_qemu PROPERTIES
   SKIP_RETURN_CODE 77 TIMEOUT 200 LABELS "integration"
   ENVIRONMENT "EXOTUNE_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+
+# libFuzzer: built with clang in a separate project and run for a bounded time.
+add_test(NAME device.fuzz_decoders
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${CMAKE_SOURCE_DIR}
+          ${CMAKE_BINARY_DIR}/device-fuzz)
+set_tests_properties(device.fuzz_decoders PROPERTIES
+  SKIP_RETURN_CODE 77 TIMEOUT 400 LABELS "fuzz")

@@ -16,7 +16,7 @@ TEST(CanText, FormatsStandardExtendedAndRemoteFrames) {
   f.id = 0x2901;
   EXPECT_EQ(FormatCansend(f), "00002901#AB01FF");
   f.rtr = true;
-  EXPECT_EQ(FormatCansend(f), "00002901#R");
+  EXPECT_EQ(FormatCansend(f), "00002901#R3");  // a remote frame keeps its DLC
 }
 
 TEST(CanText, ParsesBareCansendSyntax) {
@@ -49,6 +49,17 @@ TEST(CanText, ParsesCandumpDefaultSyntax) {
   const ParsedCanLine rtr = ParseCanLine("can0  123   [0]  remote request");
   ASSERT_TRUE(rtr.ok()) << rtr.error;
   EXPECT_TRUE(rtr.frame.rtr);
+}
+
+// Found by the fuzzer: a remote frame's DLC was lost between candump and cansend syntax.
+TEST(CanText, RemoteFrameKeepsItsLengthThroughCansendSyntax) {
+  const ParsedCanLine rtr = ParseCanLine("001 [8] remote request");
+  ASSERT_TRUE(rtr.ok()) << rtr.error;
+  EXPECT_EQ(FormatCansend(rtr.frame), "001#R8");
+  const ParsedCanLine back = ParseCanLine("001#R8");
+  ASSERT_TRUE(back.ok()) << back.error;
+  EXPECT_EQ(back.frame, rtr.frame);
+  EXPECT_FALSE(ParseCanLine("001#R9").ok());
 }
 
 TEST(CanText, RefusesMalformedLinesWithAReason) {

@@ -10,7 +10,7 @@
 namespace exotune::device {
 
 // `IDHEX#DATAHEX`: 3 hex digits for a standard ID, 8 for an extended one, data in
-// upper-case hex; `IDHEX#R` for a remote frame.
+// upper-case hex; `IDHEX#R` for a remote frame (`IDHEX#R{len}` when its DLC is not 0).
 std::string FormatCansend(const CanFrame& f);
 
 struct ParsedCanLine {
