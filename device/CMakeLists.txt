@@ -29,9 +29,11 @@ target_compile_options(exotune_device PRIVATE ${EXOTUNE_STRICT_WARNINGS})
 # Simulated devices behind the same interfaces (a product feature: --sim).
 add_library(exotune_device_sim STATIC
   sim/src/sim_imu.cpp
+  sim/src/virtual_can_bus.cpp
+  sim/src/sim_ak80.cpp
 )
 add_library(exotune::device_sim ALIAS exotune_device_sim)
 target_include_directories(exotune_device_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/sim/include>)
-target_link_libraries(exotune_device_sim PUBLIC exotune_device_codec)
+target_link_libraries(exotune_device_sim PUBLIC exotune_device exotune_device_codec)
 target_compile_options(exotune_device_sim PRIVATE ${EXOTUNE_STRICT_WARNINGS})

@@ -39,3 +39,9 @@ add_test(NAME device.fuzz_decoders
           ${CMAKE_BINARY_DIR}/device-fuzz)
 set_tests_properties(device.fuzz_decoders PROPERTIES
   SKIP_RETURN_CODE 77 TIMEOUT 400 LABELS "fuzz")
+
+# Simulated AK80-9 over the in-process virtual CAN bus.
+exotune_add_test(NAME exotune_test_device_sim
+  SOURCES sim_ak80_test.cpp
+  LIBS exotune::device_sim
+  LABELS "sim")
