@@ -44,14 +44,15 @@ std::string Num(double v) {
   return s.str();
 }
 
-// Basis torques with every angle and velocity zero, after the filters settle: the
-// gait springs and the sit-to-stand spring of both sides [N·m/kg].
+// The law's torque with every angle and velocity zero, after the filters and the blend
+// settle, both sides [N·m/kg]: its output tau_act, or the basis layer (gait springs +
+// sit-to-stand spring, before the blend).
 double StaticTerm(const ctl::ParamSet& p, const ObjectiveTerms& terms, double rate_hz) {
   ctl::Controller c(rate_hz, p);
   ctl::ControllerInput in;
   ctl::ControllerOutput out;
   const double dt = 1.0 / rate_hz;
-  for (int i = 0; i < 50; ++i) {
+  for (int i = 0; i < 100; ++i) {
     in.t_us = 1000000 + static_cast<std::uint64_t>(i) * static_cast<std::uint64_t>(1e6 * dt);
     for (auto& t : in.thigh) {
       t.angle_rad = 0.0;
@@ -67,7 +68,8 @@ double StaticTerm(const ctl::ParamSet& p, const ObjectiveTerms& terms, double ra
   }
   double z = 0.0;
   for (const auto& s : out.side) {
-    const double tau = (s.tau_gait + s.tau_sts_mod) / terms.static_scale_Nm_per_kg;
+    const double tau = (terms.static_at_basis ? s.tau_gait + s.tau_sts_mod : s.tau_act) /
+                       terms.static_scale_Nm_per_kg;
     z += tau * tau;
   }
   return z;
@@ -111,8 +113,8 @@ struct LocalRun {
   nlopt::result result = nlopt::FAILURE;
 };
 
-LocalRun RunLocal(const Objective& obj, const std::vector<FreeParam>& free,
-                  std::vector<double> u0, int max_evals, double ftol_rel, double xtol_abs) {
+LocalRun RunLocal(const Objective& obj, const std::vector<FreeParam>& free, std::vector<double> u0,
+                  int max_evals, double ftol_rel, double xtol_abs) {
   const std::size_t n = free.size();
   struct Ctx {
     const Objective* obj;
@@ -120,7 +122,7 @@ LocalRun RunLocal(const Objective& obj, const std::vector<FreeParam>& free,
     int evals = 0;
     bool non_finite = false;
     std::vector<double> bad_x;
-  } ctx{&obj, &free};
+  } ctx{&obj, &free, 0, false, {}};
   auto f = [](unsigned m, const double* u, double*, void* data) -> double {
     auto* c = static_cast<Ctx*>(data);
     std::vector<double> x(m);
@@ -206,8 +208,8 @@ std::string OptimizerName() {
 void CheckProblem(const FitProblem& pr) {
   if (pr.free.empty()) throw FitInputError("no parameter to fit");
   if (pr.start.size() != pr.free.size())
-    throw FitInputError("the start point has " + std::to_string(pr.start.size()) +
-                        " values for " + std::to_string(pr.free.size()) + " free parameters");
+    throw FitInputError("the start point has " + std::to_string(pr.start.size()) + " values for " +
+                        std::to_string(pr.free.size()) + " free parameters");
   for (std::size_t i = 0; i < pr.free.size(); ++i) {
     const auto& f = pr.free[i];
     if (f.ids.empty()) throw FitInputError("free parameter '" + f.name + "' names no parameter");
@@ -255,7 +257,8 @@ Objective::Objective(const FitProblem& problem) : problem_(problem) {
   weight_.resize(problem_.activities.size());
   for (std::size_t a = 0; a < problem_.activities.size(); ++a) {
     weight_[a] = problem_.weights[a] / sum;
-    if (weight_[a] > 0.0) prepared_[a] = ctl::PrepareActivity(problem_.activities[a], problem_.eval);
+    if (weight_[a] > 0.0)
+      prepared_[a] = ctl::PrepareActivity(problem_.activities[a], problem_.eval);
   }
 }
 
@@ -287,8 +290,8 @@ ObjectiveValue Objective::At(const ctl::ParamSet& p) const {
   }
   v.static_torque = StaticTerm(p, problem_.terms, problem_.eval.rate_hz);
   const auto& t = problem_.terms;
-  v.total = t.torque * v.torque + t.sign * v.sign + t.power * v.power +
-            t.static_torque * v.static_torque;
+  v.total =
+      t.torque * v.torque + t.sign * v.sign + t.power * v.power + t.static_torque * v.static_torque;
   return v;
 }
 
@@ -322,8 +325,8 @@ FitResult Fit(const FitProblem& problem, const OptimizerSettings& settings) {
     if (s > 0) {
       for (auto& u : u0) u = rng.Uniform();
     }
-    LocalRun r = RunLocal(obj, free, u0, settings.max_evals_per_start, settings.explore_ftol_rel,
-                          1e-4);
+    LocalRun r =
+        RunLocal(obj, free, u0, settings.max_evals_per_start, settings.explore_ftol_rel, 1e-4);
     out.evaluations += r.evals;
     out.starts.push_back({to_x(u0), to_x(r.u), r.f, r.evals, ResultName(r.result)});
     runs.push_back(std::move(r));

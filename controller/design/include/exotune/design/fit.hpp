@@ -15,9 +15,10 @@
 //   power   P_a = 1 - cos(exo power, biological power)   (the paper's Table I SIM)
 //           NOT in the paper: DESIGN.md section 4 measured that torque least squares
 //           alone reaches a walking power SIM of only ~0.78 on this data.
-// plus, once, the static term Z = sum_sides (tau_basis(0) / s0)^2: the basis torques
-// (gait springs + sit-to-stand spring) with every angle and velocity zero, after the
-// filters settle; quiet standing must be quiet.
+// plus, once, the static term Z = sum_sides (tau(0) / s0)^2: the law's torque per kg
+// with every angle and velocity zero (quiet standing in the calibrated posture), after
+// the filters and the blend settle; quiet standing must be quiet. tau is the law's
+// output tau_act by default, or the basis layer (ObjectiveTerms::static_at_basis).
 //   J = c_torque * sum_a w_a E_a + c_sign * sum_a w_a S_a + c_power * sum_a w_a P_a
 //       + c_static * Z.
 //
@@ -75,9 +76,16 @@ controller::ParamSet WithValues(const std::vector<FreeParam>& free, const std::v
 struct ObjectiveTerms {
   double torque = 1.0;
   double sign = 1.0;
-  double power = 1.0;
+  // 10: with 1, the torque term dominates and walking power SIM stays near 0.82; with
+  // 10, it reaches 0.92-0.975 at a small cost in torque tracking (app/design/FIT.md).
+  double power = 10.0;
   double static_torque = 1.0;
-  double static_scale_Nm_per_kg = 0.01;  // s0: a 0.01 N·m/kg standing torque costs 1
+  // s0: a standing torque of 0.03 N·m/kg (0.6 N·m at LoA 0.3 for 70 kg) costs 1.
+  double static_scale_Nm_per_kg = 0.03;
+  // Where the static torque is taken: the law's output tau_act (after the gait/STS
+  // blend, which mutes the gait springs when the thighs are together and still), or
+  // the basis layer (gait springs + sit-to-stand spring, before the blend).
+  bool static_at_basis = false;
 };
 
 struct ObjectiveValue {
@@ -99,8 +107,8 @@ struct FitProblem {
 };
 
 struct OptimizerSettings {
-  int starts = 8;                 // the start point + (starts - 1) seeded random points
-  int max_evals_per_start = 300;  // exploration budget of each start
+  int starts = 12;                // the start point + (starts - 1) seeded random points
+  int max_evals_per_start = 400;  // exploration budget of each start
   double explore_ftol_rel = 1e-4;
   int polish_max_evals = 1500;  // the best start is polished until it converges
   double polish_ftol_rel = 1e-7;
