@@ -4,10 +4,15 @@
 #
 #   bench/replay_bench.sh BIN_DIR [SECONDS]
 #
-# Prints, one figure a line:
-#   replay.ticks_per_s VALUE           end to end: read + parse + law + write the output CSV
-#   replay.law_ticks_per_s VALUE       the law loop alone over the parsed log
-#   replay.parse_ticks_per_s VALUE     reading and parsing the log alone
+# Prints, one figure a line (ticks per second of wall time, or of CPU time: all threads):
+#   replay.ticks_per_s                 end to end: read + parse + law + write every
+#                                      intermediate exactly (the default output)
+#   replay.ticks_per_cpu_s             the same per CPU-second
+#   replay.decimals6_ticks_per_s       end to end with --decimals 6
+#   replay.decimals6_ticks_per_cpu_s
+#   replay.law_ticks_per_s             the law loop alone over the parsed log
+#   replay.law_ticks_per_cpu_s
+#   replay.parse_ticks_per_s           reading and parsing the log alone
 # The log is walking at 1 Hz strides with heel-strike spikes on the thigh-normal
 # accelerations, so the detector, the descent attenuation and the blend all work.
 set -euo pipefail
@@ -33,17 +38,26 @@ awk -v secs="$SECONDS_LOG" 'BEGIN {
   }
 }' >"$WORK/log.csv"
 
-best_e2e=0; best_law=0; best_parse=0
-for run in 1 2 3; do
-  "$EXE" replay --input "$WORK/log.csv" --out "$WORK/out.csv" --timing 2>"$WORK/err.txt" ||
-    { cat "$WORK/err.txt" >&2; exit 1; }
-  get() { awk -v k="$1" '$1 == "timing:" && $2 == k { print $3 }' "$WORK/err.txt"; }
-  rows=$(get rows); e2e=$(get end_to_end_ticks_per_s); law=$(get law_only_ticks_per_s)
-  parse=$(awk -v r="$rows" -v s="$(get read_parse_s)" 'BEGIN { printf "%.0f", r / s }')
-  best_e2e=$(awk -v a="$best_e2e" -v b="$e2e" 'BEGIN { print (b > a ? b : a) }')
-  best_law=$(awk -v a="$best_law" -v b="$law" 'BEGIN { print (b > a ? b : a) }')
-  best_parse=$(awk -v a="$best_parse" -v b="$parse" 'BEGIN { print (b > a ? b : a) }')
-done
-echo "replay.ticks_per_s $best_e2e"
-echo "replay.law_ticks_per_s $best_law"
-echo "replay.parse_ticks_per_s $best_parse"
+# Best of three runs of each mode; CPU-time figures too, as the machine may be shared.
+best() { sort -g | tail -1; }
+run_mode() {  # $1: extra options; prints the timing lines of three runs
+  for run in 1 2 3; do
+    "$EXE" replay --input "$WORK/log.csv" --out "$WORK/out.csv" --timing $1 2>"$WORK/err.txt" ||
+      { cat "$WORK/err.txt" >&2; exit 1; }
+    cat "$WORK/err.txt"
+  done
+}
+figure() {  # $1: timing lines, $2: key; rows / seconds, best run
+  awk -v k="$2" '$1 == "timing:" && $2 == "rows" { rows = $3 }
+                 $1 == "timing:" && $2 == k { printf "%.0f\n", rows / $3 }' <<<"$1" | best
+}
+exact=$(run_mode "")
+rounded=$(run_mode "--decimals 6")
+echo "replay.ticks_per_s $(figure "$exact" end_to_end_s)"
+echo "replay.ticks_per_cpu_s $(figure "$exact" end_to_end_cpu_s)"
+echo "replay.decimals6_ticks_per_s $(figure "$rounded" end_to_end_s)"
+echo "replay.decimals6_ticks_per_cpu_s $(figure "$rounded" end_to_end_cpu_s)"
+echo "replay.law_ticks_per_s $(figure "$exact" law_only_s)"
+echo "replay.law_ticks_per_cpu_s $(figure "$exact" law_only_cpu_s)"
+echo "replay.parse_ticks_per_s $(figure "$exact" read_parse_s)"
+echo "replay_bench: $(nproc) CPUs, load average $(cut -d' ' -f1-3 /proc/loadavg)" >&2

@@ -1,14 +1,19 @@
 // exotune-design replay (issue 8): run the law over a recorded sensor log and write every
 // intermediate, or compare two profiles on the same log. Format: app/design/REPLAY.md.
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <exotune/io/param_file.hpp>
 #include <fstream>
+#include <future>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "commands.hpp"
@@ -24,6 +29,14 @@ using Clock = std::chrono::steady_clock;
 
 double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
+}
+
+// CPU time of this process (all threads) or of this thread [s]: figures that a busy
+// machine does not distort.
+double CpuSeconds(clockid_t which) {
+  timespec ts{};
+  clock_gettime(which, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 ctl::ParamSet LoadParams(const std::string& path, const char* role) {
@@ -55,7 +68,77 @@ struct Args {
   bool check_recorded = false;
   bool timing = false;
   int decimals = -1;
+  unsigned threads = std::max(1u, std::min(8u, std::thread::hardware_concurrency()));
 };
+
+// Run the law over every row and write the output: the law runs on this thread a chunk
+// ahead while `threads` threads format the previous chunk (formatting numbers is ~10x the
+// law's cost). on_tick(i, output) is called on this thread, in order. The bytes are the
+// same whatever the number of threads.
+template <class OnTick>
+void RunAndWrite(rp::Replay& replay, const rp::InputLog& log, rp::CsvWriter& w,
+                 const rp::NumberFormat& format, unsigned threads, OnTick&& on_tick) {
+  constexpr std::size_t kChunk = 8192;
+  const std::size_t parts = std::max(1u, threads);
+  const std::size_t part_rows = (kChunk + parts - 1) / parts;
+  std::array<std::vector<ctl::ControllerOutput>, 2> outs;
+  std::array<std::vector<rp::Column<char>>, 2> bufs;
+  std::array<std::vector<std::size_t>, 2> lens;
+  for (std::size_t k = 0; k < 2; ++k) {
+    outs[k].resize(kChunk);
+    bufs[k].resize(parts);
+    for (auto& b : bufs[k]) b.resize(part_rows * rp::kMaxOutputRowChars);
+    lens[k].assign(parts, 0);
+  }
+  auto format_part = [&](std::size_t slot, std::size_t first_row, std::size_t part,
+                         std::size_t rows) {
+    const std::size_t begin = std::min(rows, part * part_rows);
+    const std::size_t end = std::min(rows, begin + part_rows);
+    char* const start = bufs[slot][part].data();
+    char* p = start;
+    for (std::size_t j = begin; j < end; ++j) {
+      p = rp::FormatOutputRow(p, log.time_s[first_row + j], outs[slot][j], format);
+    }
+    lens[slot][part] = static_cast<std::size_t>(p - start);
+  };
+  auto format_chunk = [&](std::size_t slot, std::size_t first_row, std::size_t rows) {
+    std::vector<std::future<void>> helpers;
+    for (std::size_t part = 1; part < parts; ++part) {
+      helpers.push_back(std::async(std::launch::async, format_part, slot, first_row, part, rows));
+    }
+    format_part(slot, first_row, 0, rows);
+    for (auto& h : helpers) h.get();
+  };
+  auto write_slot = [&](std::size_t slot) {
+    for (std::size_t part = 0; part < parts; ++part)
+      w.Write(bufs[slot][part].data(), lens[slot][part]);
+  };
+  std::future<void> pending;
+  std::size_t pending_slot = 0;
+  for (std::size_t first = 0, chunk = 0; first < log.rows; first += kChunk, ++chunk) {
+    const std::size_t slot = chunk % 2;
+    const std::size_t rows = std::min(kChunk, log.rows - first);
+    for (std::size_t j = 0; j < rows; ++j) {
+      outs[slot][j] = replay.Step(first + j);
+      on_tick(first + j, outs[slot][j]);
+    }
+    if (pending.valid()) {
+      pending.get();
+      write_slot(pending_slot);
+    }
+    if (parts == 1) {
+      format_chunk(slot, first, rows);
+      write_slot(slot);
+      continue;
+    }
+    pending = std::async(std::launch::async, format_chunk, slot, first, rows);
+    pending_slot = slot;
+  }
+  if (pending.valid()) {
+    pending.get();
+    write_slot(pending_slot);
+  }
+}
 
 // s padded with spaces to `width` characters (not bytes: the units carry a '·').
 std::string Pad(const std::string& s, std::size_t width) {
@@ -69,32 +152,34 @@ std::string FaultText(ctl::Fault f) {
 }
 
 int RunSingle(const Args& a, const rp::InputLog& log, const ctl::ParamSet& params,
-              const rp::RunOptions& opt, Clock::time_point t_start, Clock::time_point t_parsed) {
+              const rp::RunOptions& opt, Clock::time_point t_start, Clock::time_point t_parsed,
+              double cpu_start_s) {
   rp::Replay replay(log, params, opt);
   rp::CsvWriter w(a.out);
-  w.SetDecimals(a.decimals);
+  const auto format = rp::NumberFormat::Decimals(a.decimals);
+  w.SetFormat(format);
   w.Header(rp::OutputColumnNames());
   const bool recorded = log.has_recorded_torque();
   double max_diff_Nm = 0.0;
   std::size_t first_diff_row = log.rows;
   std::size_t fault_row = log.rows;
-  for (std::size_t i = 0; i < log.rows; ++i) {
-    const ctl::ControllerOutput& o = replay.Step(i);
-    rp::WriteOutputRow(w, log.time_s[i], o);
-    if (o.fault != ctl::Fault::kNone && fault_row == log.rows) fault_row = i;
-    if (recorded) {
-      for (std::size_t s = 0; s < 2; ++s) {
-        const double want = log.recorded_tau_cmd_Nm[s][i];
-        const double got = o.side[s].tau_cmd_Nm;
-        if (got != want && !(std::isnan(got) && std::isnan(want))) {
-          if (first_diff_row == log.rows) first_diff_row = i;
-          max_diff_Nm = std::max(max_diff_Nm, std::abs(got - want));
-        }
-      }
-    }
-  }
+  RunAndWrite(replay, log, w, format, a.threads,
+              [&](std::size_t i, const ctl::ControllerOutput& o) {
+                if (o.fault != ctl::Fault::kNone && fault_row == log.rows) fault_row = i;
+                if (recorded) {
+                  for (std::size_t s = 0; s < 2; ++s) {
+                    const double want = log.recorded_tau_cmd_Nm[s][i];
+                    const double got = o.side[s].tau_cmd_Nm;
+                    if (got != want && !(std::isnan(got) && std::isnan(want))) {
+                      if (first_diff_row == log.rows) first_diff_row = i;
+                      max_diff_Nm = std::max(max_diff_Nm, std::abs(got - want));
+                    }
+                  }
+                }
+              });
   w.Close();
   const auto t_done = Clock::now();
+  const double cpu_done_s = CpuSeconds(CLOCK_PROCESS_CPUTIME_ID);
 
   std::fprintf(stderr, "replay: %zu rows at %g Hz (%.3f s) -> %s\n", log.rows, log.rate_hz,
                log.time_s.back() - log.time_s.front(), a.out.c_str());
@@ -123,12 +208,14 @@ int RunSingle(const Args& a, const rp::InputLog& log, const ctl::ParamSet& param
     // The law alone, on a fresh controller over the same parsed log (nothing written).
     rp::Replay law_only(log, params, opt);
     const auto t0 = Clock::now();
+    const double cpu0_s = CpuSeconds(CLOCK_THREAD_CPUTIME_ID);
     double checksum = 0.0;
     for (std::size_t i = 0; i < log.rows; ++i) {
       const auto& o = law_only.Step(i);
       checksum += o.side[0].tau_cmd_Nm + o.side[1].tau_cmd_Nm;
     }
     const auto t1 = Clock::now();
+    const double law_cpu_s = CpuSeconds(CLOCK_THREAD_CPUTIME_ID) - cpu0_s;
     const double n = static_cast<double>(log.rows);
     std::fprintf(stderr, "timing: rows %zu\n", log.rows);
     std::fprintf(stderr, "timing: read_parse_s %.6f\n", Seconds(t_start, t_parsed));
@@ -137,6 +224,8 @@ int RunSingle(const Args& a, const rp::InputLog& log, const ctl::ParamSet& param
     std::fprintf(stderr, "timing: end_to_end_ticks_per_s %.0f\n", n / Seconds(t_start, t_done));
     std::fprintf(stderr, "timing: law_only_s %.6f\n", Seconds(t0, t1));
     std::fprintf(stderr, "timing: law_only_ticks_per_s %.0f\n", n / Seconds(t0, t1));
+    std::fprintf(stderr, "timing: end_to_end_cpu_s %.6f\n", cpu_done_s - cpu_start_s);
+    std::fprintf(stderr, "timing: law_only_cpu_s %.6f\n", law_cpu_s);
     std::fprintf(stderr, "timing: checksum %.17g\n", checksum);
   }
   return rc;
@@ -178,7 +267,7 @@ int RunCompare(const Args& a, const rp::InputLog& log, const ctl::ParamSet& pa,
                                                  rp::PowerVelocity(log, 1)};
 
   rp::CsvWriter w(a.out);
-  w.SetDecimals(a.decimals);
+  w.SetFormat(rp::NumberFormat::Decimals(a.decimals));
   std::vector<std::string> names = {"time_s"};
   for (const char* side : {"l", "r"}) {
     const std::string s = side;
@@ -270,6 +359,9 @@ int RunReplay(int argc, char** argv) {
                  "write numbers rounded to N decimals (faster, smaller) instead of the shortest "
                  "form that reads back to the same double")
       ->check(CLI::Range(0, 12));
+  app.add_option("--threads", a.threads, "threads formatting the output (the law runs on one)")
+      ->capture_default_str()
+      ->check(CLI::Range(1u, 64u));
   app.add_flag("--timing", a.timing, "print timings (parse, law and write, the law alone)");
   try {
     app.parse(argc, argv);
@@ -279,6 +371,7 @@ int RunReplay(int argc, char** argv) {
 
   try {
     const auto t_start = Clock::now();
+    const double cpu_start_s = CpuSeconds(CLOCK_PROCESS_CPUTIME_ID);
     rp::ReadOptions ro;
     ro.nan_as_fault = a.nan_as_fault;
     ro.rate_tolerance = a.rate_tolerance;
@@ -289,7 +382,7 @@ int RunReplay(int argc, char** argv) {
     opt.mass_kg = a.mass_kg;
     opt.loa = a.loa;
     opt.settle = a.settle;
-    if (a.compare.empty()) return RunSingle(a, log, pa, opt, t_start, t_parsed);
+    if (a.compare.empty()) return RunSingle(a, log, pa, opt, t_start, t_parsed, cpu_start_s);
     const ctl::ParamSet pb = LoadParams(a.compare, "--compare");
     return RunCompare(a, log, pa, pb, opt);
   } catch (const rp::InputError& e) {

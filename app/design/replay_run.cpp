@@ -73,29 +73,31 @@ void CsvWriter::Header(const std::vector<std::string>& names) {
   EndRow();
 }
 
-void CsvWriter::SetDecimals(int n) {
-  if (n > 12) n = 12;
-  decimals_ = n < 0 ? -1 : n;
-  unit_ = 1;
-  for (int i = 0; i < decimals_; ++i) unit_ *= 10;
-  scale_ = static_cast<double>(unit_);
+NumberFormat NumberFormat::Decimals(int n) {
+  NumberFormat f;
+  if (n < 0) return f;
+  f.decimals = n > 12 ? 12 : n;
+  for (int i = 0; i < f.decimals; ++i) f.unit *= 10;
+  f.scale = static_cast<double>(f.unit);
+  return f;
 }
 
-void CsvWriter::Exact(double v) {
-  p_ = std::to_chars(p_, end_, v).ptr;
-  *p_++ = ',';
+char* WriteExact(char* p, double v) noexcept {
+  p = std::to_chars(p, p + kMaxNumberChars, v).ptr;
+  *p++ = ',';
+  return p;
 }
 
-void CsvWriter::Fixed(double v) {
-  const double scaled = v * scale_;
+char* WriteFixed(char* p, double v, const NumberFormat& f) noexcept {
+  const double scaled = v * f.scale;
   if (!(scaled > -9e18 && scaled < 9e18)) {  // huge or non-finite
-    p_ = std::to_chars(p_, end_, v, std::chars_format::general, 17).ptr;
-    *p_++ = ',';
-    return;
+    p = std::to_chars(p, p + kMaxNumberChars, v, std::chars_format::general, 17).ptr;
+    *p++ = ',';
+    return p;
   }
   auto x = static_cast<std::int64_t>(scaled < 0.0 ? scaled - 0.5 : scaled + 0.5);
   if (x < 0) {
-    *p_++ = '-';
+    *p++ = '-';
     x = -x;
   }
   // All digits of round(|v| * 10^d), two at a time from the end (constant divisors only),
@@ -121,31 +123,40 @@ void CsvWriter::Fixed(double v) {
     *--q = static_cast<char>('0' + ux);
   }
   const auto len = static_cast<int>(e - q);
-  const int d = decimals_;
+  const int d = f.decimals;
   const char* frac = e - d;  // the fraction's digits, possibly with leading zeros to add
   if (len > d) {
     const auto int_len = static_cast<std::size_t>(len - d);
-    std::memcpy(p_, q, int_len);
-    p_ += int_len;
+    std::memcpy(p, q, int_len);
+    p += int_len;
   } else {
-    *p_++ = '0';
+    *p++ = '0';
   }
   const char* frac_end = e;
   while (frac_end > frac && frac_end > q && frac_end[-1] == '0') --frac_end;
   if (frac_end > frac && frac_end > q) {
-    *p_++ = '.';
-    for (int z = len; z < d; ++z) *p_++ = '0';  // leading zeros of a small fraction
+    *p++ = '.';
+    for (int z = len; z < d; ++z) *p++ = '0';  // leading zeros of a small fraction
     const char* from = std::max(frac, static_cast<const char*>(q));
     const auto n = static_cast<std::size_t>(frac_end - from);
-    std::memcpy(p_, from, n);
-    p_ += n;
+    std::memcpy(p, from, n);
+    p += n;
   }
-  *p_++ = ',';
+  *p++ = ',';
+  return p;
 }
 
-void CsvWriter::Integer(std::uint32_t v) {
-  p_ = std::to_chars(p_, end_, v).ptr;
-  *p_++ = ',';
+char* WriteInteger(char* p, std::uint32_t v) noexcept {
+  p = std::to_chars(p, p + kMaxNumberChars, v).ptr;
+  *p++ = ',';
+  return p;
+}
+
+void CsvWriter::Write(const char* data, std::size_t n) {
+  Flush();
+  if (n > 0 && std::fwrite(data, 1, n, f_) != n) {
+    throw std::runtime_error(path_ + ": write error: " + std::strerror(errno));
+  }
 }
 
 void CsvWriter::Flush() {
@@ -165,20 +176,22 @@ void CsvWriter::Close() {
 
 namespace {
 struct RowVisitor {
-  CsvWriter* w;
-  void operator()(const char*, int, const char*, double v) const { w->Number(v); }
-  void operator()(const char*, int, const char*, bool v) const { w->Bit(v); }
+  char** p;
+  const NumberFormat* f;
+  void operator()(const char*, int, const char*, double v) const { *p = WriteNumber(*p, v, *f); }
+  void operator()(const char*, int, const char*, bool v) const { *p = WriteBit(*p, v); }
   void operator()(const char*, int, const char*, ctl::Fault v) const {
-    w->Integer(static_cast<std::uint32_t>(v));
+    *p = WriteInteger(*p, static_cast<std::uint32_t>(v));
   }
 };
 }  // namespace
 
-void WriteOutputRow(CsvWriter& w, double time_s, const ctl::ControllerOutput& o) {
-  w.Reserve(kMaxOutputRowChars);
-  w.Exact(time_s);
-  VisitOutputColumns(o, RowVisitor{&w});
-  w.EndRow();
+char* FormatOutputRow(char* p, double time_s, const ctl::ControllerOutput& o,
+                      const NumberFormat& f) noexcept {
+  p = WriteExact(p, time_s);
+  VisitOutputColumns(o, RowVisitor{&p, &f});
+  p[-1] = '\n';
+  return p;
 }
 
 }  // namespace exotune::replay

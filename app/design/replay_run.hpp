@@ -135,10 +135,38 @@ void VisitOutputColumns(const controller::ControllerOutput& o, V&& v) {
 // The output header names, time_s first.
 std::vector<std::string> OutputColumnNames();
 
-// A CSV file written through a large buffer. Numbers are written in the shortest form that
-// reads back to the same double (std::to_chars), or, after SetDecimals(n), rounded to n
-// decimals with trailing zeros dropped (about 4x faster, and smaller files).
-// Throws std::runtime_error on I/O errors.
+// How numbers are written: the shortest form that reads back to the same double
+// (std::to_chars; the default), or rounded to `decimals` decimals with trailing zeros
+// dropped (about 4x faster, and smaller files).
+struct NumberFormat {
+  int decimals = -1;       // -1: exact; 0..12: fixed decimals
+  std::uint64_t unit = 1;  // 10^decimals
+  double scale = 1.0;      // 10^decimals
+  static NumberFormat Exact() { return {}; }
+  static NumberFormat Decimals(int n);
+};
+
+// Each writes one number or flag followed by ','; returns the end. The caller provides
+// room (kMaxNumberChars per number). @note no allocation.
+inline constexpr std::size_t kMaxNumberChars = 26;
+char* WriteExact(char* p, double v) noexcept;
+char* WriteFixed(char* p, double v, const NumberFormat& f) noexcept;
+inline char* WriteNumber(char* p, double v, const NumberFormat& f) noexcept {
+  return f.decimals < 0 ? WriteExact(p, v) : WriteFixed(p, v, f);
+}
+char* WriteInteger(char* p, std::uint32_t v) noexcept;
+inline char* WriteBit(char* p, bool b) noexcept {
+  *p++ = b ? '1' : '0';
+  *p++ = ',';
+  return p;
+}
+
+// One output row (time_s, always exact, and every intermediate) with its newline.
+inline constexpr std::size_t kMaxOutputRowChars = 64 * kMaxNumberChars;
+char* FormatOutputRow(char* p, double time_s, const controller::ControllerOutput& o,
+                      const NumberFormat& f) noexcept;
+
+// A CSV file written through a large buffer. Throws std::runtime_error on I/O errors.
 class CsvWriter {
  public:
   explicit CsvWriter(const std::string& path);
@@ -146,45 +174,31 @@ class CsvWriter {
   CsvWriter(const CsvWriter&) = delete;
   CsvWriter& operator=(const CsvWriter&) = delete;
 
+  void SetFormat(const NumberFormat& f) { format_ = f; }
   void Header(const std::vector<std::string>& names);
-  // n in [0, 12]: fixed decimals; -1: shortest exact form (the default).
-  void SetDecimals(int n);
   // Make room for a row of at most max_chars characters.
   void Reserve(std::size_t max_chars) {
     if (static_cast<std::size_t>(end_ - p_) < max_chars) Flush();
   }
-  void Number(double v) {
-    if (decimals_ < 0) {
-      Exact(v);
-    } else {
-      Fixed(v);
-    }
-  }
-  void Exact(double v);  // shortest round-trip form, whatever the decimals setting
-  void Integer(std::uint32_t v);
-  void Bit(bool b) {
-    *p_++ = b ? '1' : '0';
-    *p_++ = ',';
-  }
+  void Number(double v) { p_ = WriteNumber(p_, v, format_); }
+  void Exact(double v) { p_ = WriteExact(p_, v); }  // whatever the format
+  void Bit(bool b) { p_ = WriteBit(p_, b); }
   void EndRow() { p_[-1] = '\n'; }
+  void OutputRow(double time_s, const controller::ControllerOutput& o) {
+    Reserve(kMaxOutputRowChars);
+    p_ = FormatOutputRow(p_, time_s, o, format_);
+  }
+  void Write(const char* data, std::size_t n);  // raw bytes, e.g. rows formatted elsewhere
   void Flush();
   void Close();  // flush and close, reporting errors (the destructor only closes)
 
  private:
-  void Fixed(double v);
-
   std::string path_;
   std::FILE* f_ = nullptr;
-  int decimals_ = -1;
-  double scale_ = 1.0;      // 10^decimals_
-  std::uint64_t unit_ = 1;  // 10^decimals_
+  NumberFormat format_;
   std::vector<char> buf_;
   char* p_;
   char* end_;
 };
-
-// Write one output row (time_s and every intermediate).
-void WriteOutputRow(CsvWriter& w, double time_s, const controller::ControllerOutput& o);
-inline constexpr std::size_t kMaxOutputRowChars = 64 * 26;
 
 }  // namespace exotune::replay

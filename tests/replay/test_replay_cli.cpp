@@ -1,6 +1,7 @@
 // exotune-design replay end to end: the real executable on hand-made logs.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -90,6 +91,29 @@ TEST_F(ReplayCli, ColumnOrderAndUnknownColumnsDoNotChangeTheOutput) {
   const auto r = Replay(WalkLog(300, 0.35, shuffled));
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(test::ReadText(F("out.csv")), canonical);
+}
+
+TEST_F(ReplayCli, TheOutputIsTheSameWhateverTheNumberOfThreads) {
+  const std::string log = WalkLog(20000);  // more than two chunks of 8192 rows
+  ASSERT_EQ(Replay(log, {"--threads", "1"}).status, 0);
+  const std::string one = test::ReadText(F("out.csv"));
+  ASSERT_EQ(Replay(log, {"--threads", "3"}).status, 0);
+  EXPECT_EQ(test::ReadText(F("out.csv")), one);
+  EXPECT_EQ(std::count(one.begin(), one.end(), '\n'), 20001);
+}
+
+TEST_F(ReplayCli, DecimalsRoundTheNumbersAndNothingElse) {
+  const std::string log = WalkLog(500);
+  ASSERT_EQ(Replay(log).status, 0);
+  const auto exact = test::ReadCsv(F("out.csv"));
+  ASSERT_EQ(Replay(log, {"--decimals", "6"}).status, 0);
+  const auto rounded = test::ReadCsv(F("out.csv"));
+  ASSERT_EQ(rounded.names, exact.names);
+  for (const auto& name : exact.names) {
+    for (std::size_t i = 0; i < exact.rows(); ++i) {
+      ASSERT_NEAR(rounded[name][i], exact[name][i], 5e-7) << name << " row " << i;
+    }
+  }
 }
 
 TEST_F(ReplayCli, WithoutParamsItUsesTheDefaultsAndSaysSo) {

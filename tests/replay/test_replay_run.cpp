@@ -343,7 +343,7 @@ TEST(ReplayOutput, WritesExactNumbersByDefaultAndRoundedOnesOnRequest) {
     w.EndRow();
     w.Close();
     CsvWriter r(dir.File("rounded.csv"));
-    r.SetDecimals(6);
+    r.SetFormat(NumberFormat::Decimals(6));
     for (double v : values) r.Number(v);
     r.EndRow();
     r.Close();
