@@ -23,3 +23,11 @@ target_link_libraries(exotune_storage
   PUBLIC exotune_controller
   PRIVATE exotune::params_io nlohmann_json::nlohmann_json SQLite::SQLite3 ZLIB::ZLIB)
 target_compile_options(exotune_storage PRIVATE ${EXOTUNE_WARNINGS} -Wshadow -Wconversion)
+
+# The storage figures for ./exotune bench (bench/storage_bench.sh runs it).
+set(_storage_bench ${CMAKE_CURRENT_SOURCE_DIR}/../bench/storage_bench.cpp)
+if(EXISTS ${_storage_bench})
+  add_executable(exotune-storage-bench ${_storage_bench})
+  target_link_libraries(exotune-storage-bench PRIVATE exotune::storage SQLite::SQLite3)
+  target_compile_options(exotune-storage-bench PRIVATE ${EXOTUNE_WARNINGS})
+endif()
