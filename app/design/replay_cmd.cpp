@@ -350,7 +350,7 @@ int RunReplay(int argc, char** argv) {
   app.add_flag("--nan-as-fault", a.nan_as_fault,
                "replay a non-finite sensor value as the fault it is on the device (else: error)");
   app.add_option("--rate-tolerance", a.rate_tolerance,
-                 "largest relative deviation of a time step from the mean step")
+                 "largest relative deviation of a time step from the typical (median) step")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
   app.add_flag("--check-recorded", a.check_recorded,
