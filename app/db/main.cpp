@@ -87,10 +87,10 @@ int Profiles(const std::string& db, const std::string& code) {
   const auto list = s.ListProfiles(code);
   std::printf("%s (%.1f kg): %zu version(s), active %s\n", p.code.c_str(), p.body_mass_kg,
               list.size(), p.active_version ? std::to_string(*p.active_version).c_str() : "none");
-  std::printf("  %4s %6s  %-19s  %-12s %-16s %s\n", "ver", "parent", "saved (UTC)", "author",
+  std::printf("  %4s %6s  %-19s  %-12s %-22s %s\n", "ver", "parent", "saved (UTC)", "author",
               "source", "feedback");
   for (const auto& m : list) {
-    std::printf("%c %4d %6s  %-19s  %-12s %-16s %s\n", m.active ? '*' : ' ', m.version,
+    std::printf("%c %4d %6s  %-19s  %-12s %-22s %s\n", m.active ? '*' : ' ', m.version,
                 m.parent_version ? std::to_string(*m.parent_version).c_str() : "-",
                 TimeUtc(m.created_us).c_str(), m.author.c_str(), m.source.c_str(),
                 m.feedback_note.c_str());
@@ -152,9 +152,13 @@ void WarnNames(const char* what, const std::vector<std::string>& unknown,
   for (const auto& n : unknown) {
     std::fprintf(stderr, "warning: %s: unknown parameter '%s' ignored\n", what, n.c_str());
   }
-  for (const auto& n : defaulted) {
-    std::fprintf(stderr, "warning: %s: '%s' missing, the table default is used\n", what, n.c_str());
-  }
+  if (defaulted.empty()) return;
+  std::string names;
+  for (std::size_t i = 0; i < defaulted.size() && i < 6; ++i)
+    names += (i ? ", " : "") + defaulted[i];
+  if (defaulted.size() > 6) names += ", ...";
+  std::fprintf(stderr, "warning: %s: %zu parameter(s) missing, the table defaults are used (%s)\n",
+               what, defaulted.size(), names.c_str());
 }
 
 int ExportProfile(const std::string& db, const std::string& code, std::optional<int> version,
@@ -179,8 +183,10 @@ int ImportProfile(const std::string& db, const st::ImportRequest& r) {
   WarnNames(r.file.c_str(), res.unknown_names, res.defaulted_names);
   if (!res.schema_matches) {
     std::fprintf(stderr,
-                 "warning: %s was written for another parameter table (schema hash differs); "
-                 "values were matched by name\n",
+                 res.file_schema_hash.empty()
+                     ? "warning: %s has no schema_hash; values were matched by name\n"
+                     : "warning: %s was written for another parameter table (schema hash "
+                       "differs); values were matched by name\n",
                  r.file.c_str());
   }
   std::printf("%s: saved version %d%s from %s%s\n", r.participant_code.c_str(), res.meta.version,

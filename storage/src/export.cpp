@@ -230,6 +230,7 @@ ImportResult ImportProfile(Store& store, const ImportRequest& r) {
   out.unknown_names = p.unknown_names;
   out.defaulted_names = p.defaulted_names;
   out.schema_matches = p.schema_matches;
+  out.file_schema_hash = p.meta.schema_hash;
   return out;
 }
 

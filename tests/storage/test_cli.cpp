@@ -59,7 +59,11 @@ TEST_F(CliTest, AStudyFromTheCommandLine) {
   r = RunDb(Db() + " import-profile P01 " + dir_.File("a.json") + " --author alice");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("saved version 1"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("missing, the table default is used"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(std::to_string(controller::kParamCount - 1) +
+                       " parameter(s) missing, the table defaults are used"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("has no schema_hash"), std::string::npos) << r.out;
   r = RunDb(Db() + " import-profile P01 " + dir_.File("b.json") +
             " --author bob --note 'too late on stairs'");
   ASSERT_EQ(r.code, 0) << r.out;

@@ -49,6 +49,7 @@ struct ImportResult {
   std::vector<std::string> unknown_names;
   std::vector<std::string> defaulted_names;
   bool schema_matches = true;
+  std::string file_schema_hash;  // "" when the file has none
 };
 // Read, validate and save FILE as a new version (one transaction).
 ImportResult ImportProfile(Store& store, const ImportRequest& r);
