@@ -22,9 +22,9 @@ for s in "$HERE"/*_bench.sh; do
   bash "$s" "$BIN" >>"$OUT" || { echo "[bench] $(basename "$s") failed" >&2; status=1; }
 done
 printf '%-45s %s\n' "figure" "value"
-grep -E '^[a-z0-9_.]+ [-+0-9.eE]+$' "$OUT" | sort | awk '{printf "%-45s %s\n", $1, $2}'
+grep -E '^[A-Za-z0-9_.]+ [-+0-9.eE]+$' "$OUT" | sort | awk '{printf "%-45s %s\n", $1, $2}'
 if [ -n "$JSON" ]; then
-  grep -E '^[a-z0-9_.]+ [-+0-9.eE]+$' "$OUT" | sort |
+  grep -E '^[A-Za-z0-9_.]+ [-+0-9.eE]+$' "$OUT" | sort |
     awk 'BEGIN{printf "{"} {printf "%s\"%s\": %s", (NR>1?", ":""), $1, $2} END{print "}"}' >"$JSON"
   echo "wrote $JSON" >&2
 fi

@@ -88,7 +88,7 @@ inline constexpr double kRadToDeg = 57.29577951308232;
   X(kGaitPhiExt, "gait.phi_ext", kGait, kBoth, "1", "1", 1.0, -20.0, 20.0, 0.0, 2, true, \
     "Extension timing offset: shifts the hip velocity at which extension help is half on (phi/w); earlier or later in the stride.") \
   X(kGaitWFlex, "gait.w_flex", kGait, kBoth, "s/rad", "s/rad", 1.0, -20.0, 20.0, 3.0, 2, true, \
-    "Flexion timing slope: positive turns flexion help on as the hip starts flexing; larger magnitude is a sharper switch.") \
+    "Flexion timing slope: how flexion help follows hip velocity (positive: more while flexing, negative: more while still extending, as at push-off); larger magnitude is a sharper switch.") \
   X(kGaitPhiFlex, "gait.phi_flex", kGait, kBoth, "1", "1", 1.0, -20.0, 20.0, 0.0, 2, true, \
     "Flexion timing offset: shifts the hip velocity at which flexion help is half on (phi/w); earlier or later push-off help.") \
   X(kStsKLeft, "sts.k.left", kSts, kLeft, "N·m/kg/rad", "N·m/kg/rad", 1.0, 0.0, 3.0, 0.7, 2, true, \
@@ -96,7 +96,7 @@ inline constexpr double kRadToDeg = 57.29577951308232;
   X(kStsKRight, "sts.k.right", kSts, kRight, "N·m/kg/rad", "N·m/kg/rad", 1.0, 0.0, 3.0, 0.7, 2, true, \
     "Sit-to-stand spring stiffness, right: extension help in proportion to thigh flexion when rising.") \
   X(kStsWVel, "sts.w_vel", kSts, kBoth, "s/rad", "s/rad", 1.0, -20.0, 20.0, -4.0, 2, true, \
-    "Rising velocity slope: negative gives help while the hip extends (rising) and withdraws it while it flexes (sitting).") \
+    "Rising velocity slope: negative gives help only while the hip extends (rising); positive also brakes the hip while it flexes (sitting down).") \
   X(kStsPhiVel, "sts.phi_vel", kSts, kBoth, "1", "1", 1.0, -20.0, 20.0, 0.0, 2, true, \
     "Rising velocity offset: how much extension speed is needed before sit-to-stand help is half on.") \
   X(kStsWTorso, "sts.w_torso", kSts, kBoth, "1/rad", "1/rad", 1.0, 0.0, 60.0, 20.0, 1, true, \
