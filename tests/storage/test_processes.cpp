@@ -51,10 +51,10 @@ Child Spawn(const std::vector<std::string>& args) {
   return {pid, fds[0]};
 }
 
-// Read from the child until a complete line arrives (true) or timeout / end (false).
-bool WaitForLine(int fd, std::string* text, int timeout_ms) {
+// Read from the child until `lines` complete lines arrived (true) or timeout / end.
+bool WaitForLines(int fd, std::string* text, long lines, int timeout_ms) {
   const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-  while (text->find('\n') == std::string::npos) {
+  while (std::count(text->begin(), text->end(), '\n') < lines) {
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
                           end - std::chrono::steady_clock::now())
                           .count();
@@ -99,7 +99,9 @@ TEST(CrashSafety, WriterKilledAtRandomMomentsLosesNoReportedSave) {
   const int iterations = Iterations();
   std::mt19937 rng(20250301);
   std::uniform_int_distribution<int> delay_us(0, 30000);
+  std::uniform_int_distribution<int> short_delay_us(0, 8000);
   std::uniform_int_distribution<int> percent(0, 99);
+  std::uniform_int_distribution<int> reports_before_kill(0, 6);
   // What the writers reported done, per database generation (the file is started
   // afresh every 10 kills, so kills also land while it is being created).
   std::map<int, double> profiles;                                       // version -> k_ext_left
@@ -115,14 +117,19 @@ TEST(CrashSafety, WriterKilledAtRandomMomentsLosesNoReportedSave) {
       chunks.clear();
     }
     // One kill in four lands at a random moment from the start (while the file is
-    // created, checked, migrated); the others at a random moment after the writer is
-    // set up, while it saves profiles, logs events and stores chunks.
+    // created, checked, migrated). The others wait until the writer is set up and has
+    // reported 0-6 operations (so a slow build, e.g. under ASan, is tested as well),
+    // then a random further moment, while it saves profiles, logs events and stores
+    // chunks.
     auto child = Spawn({STORAGE_WRITER_PROC, "crash", path});
     std::string early;
-    if (percent(rng) >= 25) {
-      ASSERT_TRUE(WaitForLine(child.out_fd, &early, 10000)) << "the writer did not start";
+    if (percent(rng) < 25) {
+      std::this_thread::sleep_for(std::chrono::microseconds(delay_us(rng)));
+    } else {
+      ASSERT_TRUE(WaitForLines(child.out_fd, &early, 1 + reports_before_kill(rng), 10000))
+          << "the writer did not start or stopped";
+      std::this_thread::sleep_for(std::chrono::microseconds(short_delay_us(rng)));
     }
-    std::this_thread::sleep_for(std::chrono::microseconds(delay_us(rng)));
     ::kill(child.pid, SIGKILL);
     int status = 0;
     ::waitpid(child.pid, &status, 0);
