@@ -1,0 +1,31 @@
+# Link tests (issue 5). Unit tests of the pure parts, and integration tests with separate
+# processes: exotune_link_test_device (LinkServer around a fake 250 Hz loop) and
+# exotune_link_test_client (a console driven over stdin), on loopback and across two
+# network namespaces. Every test uses its own DDS domain id (STACK.md: ctest -j).
+if(NOT TARGET exotune_link OR NOT TARGET exotune_device_sim)
+  return()
+endif()
+
+add_executable(exotune_link_test_device link_test_device.cpp)
+target_link_libraries(exotune_link_test_device PRIVATE exotune::link exotune::device_sim)
+target_compile_options(exotune_link_test_device PRIVATE ${EXOTUNE_WARNINGS})
+
+add_executable(exotune_link_test_client link_test_client.cpp)
+target_link_libraries(exotune_link_test_client PRIVATE exotune::link)
+target_compile_options(exotune_link_test_client PRIVATE ${EXOTUNE_WARNINGS})
+
+# The development PKI the secured tests use, made once per build tree by the fixture.
+set(EXOTUNE_LINK_PKI ${CMAKE_BINARY_DIR}/link-pki)
+add_test(NAME link.make_dev_pki
+  COMMAND bash ${CMAKE_SOURCE_DIR}/app/link/make-dev-pki.sh ${EXOTUNE_LINK_PKI})
+set_tests_properties(link.make_dev_pki PROPERTIES FIXTURES_SETUP link_pki LABELS integration)
+
+set(_link_defs EXOTUNE_LINK_PKI="${EXOTUNE_LINK_PKI}"
+  EXOTUNE_LINK_DEVICE="$<TARGET_FILE:exotune_link_test_device>"
+  EXOTUNE_LINK_CLIENT="$<TARGET_FILE:exotune_link_test_client>")
+
+exotune_add_test(NAME exotune_test_link_unit
+  SOURCES spsc_queue_test.cpp validation_test.cpp convert_test.cpp loop_inbox_test.cpp
+  LIBS exotune::link exotune_link_msgs
+  LABELS unit)
+target_include_directories(exotune_test_link_unit PRIVATE ${CMAKE_SOURCE_DIR}/app/link/src)
