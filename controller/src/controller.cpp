@@ -78,6 +78,9 @@ LoaRequestResult Controller::RequestLoa(double target, double rate_per_s) {
   const double rate = std::min(rate_per_s, max_rate);
   r.target_clamped = t != target;
   r.rate_clamped = rate != rate_per_s;
+  loa_limit_ = r.target_clamped ? Fault::kLimitLoaTarget
+               : r.rate_clamped ? Fault::kLimitLoaRate
+                                : Fault::kNone;
   loa_target_ = r.target = t;
   loa_rate_ = r.rate_per_s = rate;
   return r;
@@ -164,22 +167,39 @@ ControllerOutput Controller::Tick(const ControllerInput& in, double dt_s) noexce
     if (!seeded_) {
       hip_prev_rad_ = hip;
       diff_prev_rad_ = diff;
+      hip_raw_vel_ = {0.0, 0.0};
+      hip_gap_s_ = {0.0, 0.0};
+      diff_raw_vel_ = 0.0;
+      diff_gap_s_ = 0.0;
       thigh_accel_lp_ = {thigh_last_[0].accel_normal_mps2, thigh_last_[1].accel_normal_mps2};
       torso_accel_lp_ = torso_last_.accel_vertical_mps2;
       since_hs_s_ = {1e9, 1e9};
     }
 
-    // Velocities: own differentiation + 10 Hz Butterworth, unless given.
+    // Velocities: own differentiation + 10 Hz Butterworth, unless given. A hip angle
+    // changes only when its thigh or the torso delivered a new sample; on a held
+    // sample the last derivative is kept and the next one spans the whole gap, so a
+    // dropped IMU sample is no velocity glitch.
+    const bool new_torso = in.torso.valid;
     std::array<double, 2> vel{};
     for (Side s : kSides) {
       const std::size_t i = Idx(s);
-      const double raw = (hip[i] - hip_prev_rad_[i]) / dt_s;
-      const double filtered = hip_vel_filter_[i].Step(vel_lp_, raw);
+      hip_gap_s_[i] += dt_s;
+      if (in.thigh[i].valid || new_torso) {
+        hip_raw_vel_[i] = (hip[i] - hip_prev_rad_[i]) / hip_gap_s_[i];
+        hip_prev_rad_[i] = hip[i];
+        hip_gap_s_[i] = 0.0;
+      }
+      const double filtered = hip_vel_filter_[i].Step(vel_lp_, hip_raw_vel_[i]);
       vel[i] = std::isnan(in.hip_vel_rad_s[i]) ? filtered : in.hip_vel_rad_s[i];
     }
-    const double diff_vel = diff_vel_filter_.Step(vel_lp_, (diff - diff_prev_rad_) / dt_s);
-    hip_prev_rad_ = hip;
-    diff_prev_rad_ = diff;
+    diff_gap_s_ += dt_s;
+    if (in.thigh[0].valid || in.thigh[1].valid) {
+      diff_raw_vel_ = (diff - diff_prev_rad_) / diff_gap_s_;
+      diff_prev_rad_ = diff;
+      diff_gap_s_ = 0.0;
+    }
+    const double diff_vel = diff_vel_filter_.Step(vel_lp_, diff_raw_vel_);
     out.theta_diff_rad = diff;
     out.theta_diff_vel_rad_s = diff_vel;
 
@@ -336,6 +356,8 @@ ControllerOutput Controller::Tick(const ControllerInput& in, double dt_s) noexce
     tau_prev_Nm_[i] = tau;
     if (out.limit == Fault::kNone) out.limit = so.limit;
   }
+  // A clamped assistance request is reported while its ramp is under way.
+  if (out.limit == Fault::kNone && loa_ != loa_target_) out.limit = loa_limit_;
   out.loa = loa_;
   out.loa_target = loa_target_;
   out.fault = fault_;

@@ -314,3 +314,35 @@ TEST(HeelStrikeDetector, PelvisDecelerationBacksUpASoftLanding) {
 
 }  // namespace
 }  // namespace exotune::controller
+
+namespace exotune::controller {
+namespace {
+TEST(BasisLayer, HeldSampleKeepsVelocityInsteadOfGlitching) {
+  Controller steady(250.0), dropped(250.0);
+  double v_steady = 0.0, v_dropped = 0.0, worst = 0.0;
+  for (int k = 0; k < 300; ++k) {
+    const double th = 0.5 * k * testing::kDt_s;  // 0.5 rad/s
+    auto in = testing::MakeInput(th, 0.0, 0.0, 1000000 + std::uint64_t(k) * 4000);
+    v_steady = steady.Tick(in, testing::kDt_s).side[0].hip_vel_rad_s;
+    if (k % 7 == 3) {  // every 7th left-thigh and torso sample lost (held)
+      in.thigh[0].valid = false;
+      in.torso.valid = false;
+    }
+    v_dropped = dropped.Tick(in, testing::kDt_s).side[0].hip_vel_rad_s;
+    if (k > 100) worst = std::max(worst, std::abs(v_dropped - 0.5));
+  }
+  EXPECT_NEAR(v_steady, 0.5, 1e-3);
+  EXPECT_LT(worst, 1e-6) << "a held sample must not read as a stop and a double step";
+}
+
+TEST(LevelOfAssistance, ClampedRequestIsReportedWhileRamping) {
+  Controller c(250.0);
+  c.RequestLoa(0.5, 5.0);  // rate above output.loa_rate_max
+  auto o = c.Tick(testing::MakeInput(0.0, 0.0, 0.0, 1000000), testing::kDt_s);
+  EXPECT_EQ(o.limit, Fault::kLimitLoaRate);
+  c.RequestLoa(3.0, 0.05);  // target above 1
+  o = c.Tick(testing::MakeInput(0.0, 0.0, 0.0, 1004000), testing::kDt_s);
+  EXPECT_EQ(o.limit, Fault::kLimitLoaTarget);
+}
+}  // namespace
+}  // namespace exotune::controller

@@ -61,7 +61,8 @@ struct ControllerInput {
 // Every intermediate of one side, one tick.
 struct SideOutput {
   double hip_rad = 0.0;          // hip angle the law used
-  double hip_vel_rad_s = 0.0;    // filtered hip velocity the law used
+  double hip_vel_rad_s = 0.0;    // hip velocity the law used: its own filtered derivative,
+                                 // or ControllerInput::hip_vel_rad_s as given (unfiltered)
   double tau_ext = 0.0;          // extension spring [N·m/kg], <= 0
   double tau_flex = 0.0;         // flexion spring [N·m/kg], >= 0
   double eta_ext = 0.0;          // extension velocity sigmoid [0, 1]
@@ -111,6 +112,9 @@ class Controller {
   static constexpr double kDefaultBodyMassKg = 70.0;
 
   // rate_hz: the loop rate the filters are designed for (bilinear with pre-warping).
+  // An invalid `params` (or rate) is not applied: the table defaults (250 Hz) are used
+  // instead; callers that take sets from outside validate first (ValidateSet) or use
+  // SetParams, which reports why.
   explicit Controller(double rate_hz = kDefaultRateHz,
                       const ParamSet& params = ParamSet::Defaults());
 
@@ -159,6 +163,10 @@ class Controller {
   bool seeded_ = false;
   std::array<double, 2> hip_prev_rad_{};
   double diff_prev_rad_ = 0.0;
+  std::array<double, 2> hip_raw_vel_{};  // last finite-difference hip velocity
+  std::array<double, 2> hip_gap_s_{};    // time since that hip angle last changed
+  double diff_raw_vel_ = 0.0;
+  double diff_gap_s_ = 0.0;
   std::array<Biquad, 2> hip_vel_filter_{};
   Biquad diff_vel_filter_{};
   std::array<Biquad, 2> torque_filter_{};
@@ -186,6 +194,7 @@ class Controller {
   double loa_target_ = 0.0;
   double loa_rate_ = 0.0;
   bool ramp_frozen_ = false;
+  Fault loa_limit_ = Fault::kNone;  // what the last request was clamped by
   // Faults.
   Fault fault_ = Fault::kNone;
   double fault_gain_ = 1.0;
