@@ -19,6 +19,8 @@ add_library(exotune_device STATIC
   src/posix_serial_port.cpp
   src/mip_stream.cpp
   src/socketcan_bus.cpp
+  src/ak80_actuator.cpp
+  src/imu_driver.cpp
 )
 add_library(exotune::device ALIAS exotune_device)
 target_include_directories(exotune_device PUBLIC
@@ -31,6 +33,7 @@ add_library(exotune_device_sim STATIC
   sim/src/sim_imu.cpp
   sim/src/virtual_can_bus.cpp
   sim/src/sim_ak80.cpp
+  sim/src/sim_imu_port.cpp
 )
 add_library(exotune::device_sim ALIAS exotune_device_sim)
 target_include_directories(exotune_device_sim PUBLIC

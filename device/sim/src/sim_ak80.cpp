@@ -29,7 +29,7 @@ void SimAk80::Reply() {
   r.velocity_rad_s =
       std::clamp(vel_rad_s_, profile_.velocity_rad_s.min, profile_.velocity_rad_s.max);
   r.torque_Nm = torque_Nm_;
-  r.temperature_C = temp_C_;
+  r.temperature_C = temperature_C();
   r.error_code = error_code();
   if (const auto f = ak80::EncodeReply(profile_, r, cfg_.reply_can_id, cfg_.reply_dlc)) {
     bus_->Send(*f, Deadline::Now());
@@ -77,17 +77,23 @@ void SimAk80::Step(double dt_s) {
   target_Nm_ = std::clamp(target_Nm_, -cfg_.peak_torque_Nm, cfg_.peak_torque_Nm);
   const double a = 1.0 - std::exp(-dt_s / cfg_.torque_lag_s);
   torque_Nm_ += a * (target_Nm_ - torque_Nm_);
-  // Joint: J dv/dt = tau_motor + tau_ext - b v (semi-implicit Euler).
-  const double acc =
-      (torque_Nm_ + external_torque_Nm - cfg_.damping_Nms_rad * vel_rad_s_) / cfg_.inertia_kgm2;
-  vel_rad_s_ += acc * dt_s;
-  pos_rad_ += vel_rad_s_ * dt_s;
+  if (prescribed) {
+    pos_rad_ = prescribed_position_rad;
+    vel_rad_s_ = prescribed_velocity_rad_s;
+  } else {
+    // Joint: J dv/dt = tau_motor + tau_ext - b v (semi-implicit Euler).
+    const double acc =
+        (torque_Nm_ + external_torque_Nm - cfg_.damping_Nms_rad * vel_rad_s_) / cfg_.inertia_kgm2;
+    vel_rad_s_ += acc * dt_s;
+    pos_rad_ += vel_rad_s_ * dt_s;
+  }
   // Heat.
   const double p_in = cfg_.loss_W_per_Nm2 * torque_Nm_ * torque_Nm_;
   const double p_out = (temp_C_ - cfg_.ambient_C) / cfg_.thermal_resistance_K_W;
   temp_C_ += (p_in - p_out) / cfg_.thermal_capacity_J_K * dt_s;
-  if (temp_C_ > cfg_.over_temp_C) over_temp_ = true;
-  if (temp_C_ < cfg_.over_temp_C - cfg_.over_temp_hysteresis_K) over_temp_ = false;
+  const double t = temperature_C();
+  if (t > cfg_.over_temp_C) over_temp_ = true;
+  if (t < cfg_.over_temp_C - cfg_.over_temp_hysteresis_K) over_temp_ = false;
 }
 
 }  // namespace exotune::device::sim

@@ -44,13 +44,22 @@ class SimAk80 {
   double external_torque_Nm = 0.0;           // e.g. the wearer's hip moment
   bool mute = false;                         // replies are lost
   std::optional<std::uint8_t> forced_error;  // error byte to report regardless
+  // Reported temperature regardless of the thermal model (the over-temperature flag
+  // follows it, with the model's threshold and hysteresis).
+  std::optional<double> forced_temperature_C;
+  // The joint follows a prescribed motion (the wearer moves the hip; the exoskeleton's
+  // torque does not change the kinematics, as in the paper's analysis) instead of the
+  // inertia-damping model. Position is output-side, before the motor's zero offset.
+  bool prescribed = false;
+  double prescribed_position_rad = 0.0;
+  double prescribed_velocity_rad_s = 0.0;
 
   bool motor_mode() const { return motor_mode_; }
   double position_rad() const { return pos_rad_ - zero_rad_; }
   double velocity_rad_s() const { return vel_rad_s_; }
   double torque_Nm() const { return torque_Nm_; }  // delivered (after lag and limits)
   double commanded_torque_Nm() const { return target_Nm_; }
-  double temperature_C() const { return temp_C_; }
+  double temperature_C() const { return forced_temperature_C.value_or(temp_C_); }
   std::uint8_t error_code() const;
   std::uint64_t commands_received() const { return commands_; }
 
