@@ -40,11 +40,13 @@ done
 /bin/busybox mount -t proc proc /host/proc 2>/dev/null
 /bin/busybox mount -t sysfs sys /host/sys 2>/dev/null
 /bin/busybox mount -t devtmpfs dev /host/dev 2>/dev/null
-/bin/busybox mount -t tmpfs tmp /host/tmp 2>/dev/null
+# Scratch space on /run, not /tmp: a tmpfs over /tmp would hide a build tree that
+# lives there (a CI clone under /tmp, say).
+/bin/busybox mount -t tmpfs run /host/run 2>/dev/null
 for i in vcan0 vcan1; do
   /bin/busybox chroot /host /usr/sbin/ip link add dev \$i type vcan && /bin/busybox chroot /host /usr/sbin/ip link set \$i up
 done
-/bin/busybox chroot /host /bin/sh -c "cd /tmp && '$BIN' $ARGS"
+/bin/busybox chroot /host /bin/sh -c "cd /run && TMPDIR=/run '$BIN' $ARGS"
 echo "exotune-guest: rc=\$?"
 /bin/busybox poweroff -f
 INIT
