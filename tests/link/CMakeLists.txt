@@ -29,3 +29,25 @@ exotune_add_test(NAME exotune_test_link_unit
   LIBS exotune::link exotune_link_msgs
   LABELS unit)
 target_include_directories(exotune_test_link_unit PRIVATE ${CMAKE_SOURCE_DIR}/app/link/src)
+
+add_executable(exotune_test_link_process process_test.cpp security_test.cpp)
+target_link_libraries(exotune_test_link_process PRIVATE exotune::link GTest::gtest GTest::gtest_main)
+target_compile_options(exotune_test_link_process PRIVATE ${EXOTUNE_WARNINGS})
+target_compile_definitions(exotune_test_link_process PRIVATE ${_link_defs})
+add_dependencies(exotune_test_link_process exotune_link_test_device exotune_link_test_client)
+gtest_discover_tests(exotune_test_link_process TEST_PREFIX "link."
+  PROPERTIES LABELS integration FIXTURES_REQUIRED link_pki TIMEOUT 120 DISCOVERY_TIMEOUT 60)
+
+# Network namespaces: each case its own ctest test; exit code 77 (no netns: not root, no
+# ip(8), no veth) is reported as SKIPPED, never as passed.
+add_executable(exotune_test_link_netns netns_test.cpp)
+target_link_libraries(exotune_test_link_netns PRIVATE exotune::link GTest::gtest)
+target_compile_options(exotune_test_link_netns PRIVATE ${EXOTUNE_WARNINGS})
+target_compile_definitions(exotune_test_link_netns PRIVATE ${_link_defs})
+add_dependencies(exotune_test_link_netns exotune_link_test_device exotune_link_test_client)
+foreach(case CutLinkDeviceHoldsConsoleResyncs Kill9DeviceAcrossVethNoticedWithin1s)
+  add_test(NAME link.netns.${case}
+    COMMAND exotune_test_link_netns --gtest_filter=Netns.${case})
+  set_tests_properties(link.netns.${case} PROPERTIES SKIP_RETURN_CODE 77 LABELS integration
+    FIXTURES_REQUIRED link_pki TIMEOUT 120 RUN_SERIAL TRUE)
+endforeach()

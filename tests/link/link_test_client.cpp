@@ -2,7 +2,7 @@
 // driven line by line on stdin; one answer line per request on stdout.
 //
 //   exotune_link_test_client --domain N (--pki DIR | --no-security) [--identity console]
-//       [--observer] [--best-effort]
+//       [--observer] [--best-effort] [--cert FILE --key FILE]
 // Prints "READY console_id=..." once the client runs, or "ERROR what" and exits 3.
 //
 // Requests (DEV = device id, MS = milliseconds):
@@ -147,7 +147,7 @@ bool BuildCommand(link::LinkClient& client, const std::string& dev, const std::s
 
 int main(int argc, char** argv) {
   int domain = -1;
-  std::string pki, identity = "console";
+  std::string pki, identity = "console", cert, key;
   bool no_security = false, observer = false, best_effort = false;
   for (int i = 1; i < argc; ++i) {
     const std::string k = argv[i];
@@ -162,6 +162,10 @@ int main(int argc, char** argv) {
       no_security = true;
     else if (k == "--observer")
       observer = true;
+    else if (k == "--cert")
+      cert = val();
+    else if (k == "--key")
+      key = val();
     else if (k == "--best-effort")
       best_effort = true;
     else {
@@ -177,7 +181,11 @@ int main(int argc, char** argv) {
   }
   link::ClientOptions co;
   co.link.domain_id = static_cast<std::uint32_t>(domain);
-  if (!no_security) co.link.security = link::SecurityFiles::FromPkiDir(pki, identity);
+  if (!no_security) {
+    co.link.security = link::SecurityFiles::FromPkiDir(pki, identity);
+    if (!cert.empty()) co.link.security->identity_certificate = cert;
+    if (!key.empty()) co.link.security->private_key = key;
+  }
   co.link.telemetry_reliable = !best_effort;
   co.role = observer ? link::ClientRole::kObserver : link::ClientRole::kConsole;
   std::unique_ptr<link::LinkClient> client;

@@ -1,0 +1,370 @@
+// The link between separate processes on loopback, secured: the device is
+// exotune_link_test_device (LinkServer around a fake 250 Hz loop with the real law), the
+// console is a LinkClient in this process or exotune_link_test_client. Each test has its
+// own DDS domain (STACK.md: ctest -j tests would otherwise see each other).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <exotune/link/client.hpp>
+#include <limits>
+#include <memory>
+#include <thread>
+
+#include "link_test_util.hpp"
+
+namespace exotune::link::test {
+namespace {
+
+using controller::ParamId;
+using controller::ParamSet;
+
+constexpr auto kDiscover = ms(10000);  // discovery + security handshake, generous for CI
+
+std::unique_ptr<Proc> StartDevice(int domain, const std::string& id,
+                                  std::vector<std::string> extra = {}) {
+  auto p = std::make_unique<Proc>(DeviceArgs(domain, id, std::move(extra)));
+  EXPECT_EQ(p->WaitLine("READY", ms(10000)), "READY") << p->Stderr();
+  return p;
+}
+
+std::unique_ptr<LinkClient> Console(int domain, ClientRole role = ClientRole::kConsole,
+                                    const std::string& identity = "console") {
+  ClientOptions o;
+  o.link = Secured(domain, identity);
+  o.role = role;
+  return std::make_unique<LinkClient>(o);
+}
+
+bool Alive(LinkClient& c, const std::string& id, ms timeout = kDiscover) {
+  return c.WaitFor(
+      id, [](const DeviceInfo& d) { return d.alive && d.have_params; }, timeout);
+}
+
+DeviceStatus StatusOf(LinkClient& c, const std::string& id) {
+  auto d = c.Device(id);
+  return d ? d->status : DeviceStatus{};
+}
+
+TEST(Discovery, ListsEveryDeviceWithStateAndParticipant) {
+  constexpr int kDomain = 61;
+  auto a = StartDevice(kDomain, "exo-a");
+  auto b = StartDevice(kDomain, "exo-b");
+  auto console = Console(kDomain);
+  ASSERT_TRUE(Alive(*console, "exo-a"));
+  ASSERT_TRUE(Alive(*console, "exo-b"));
+  const Outcome o = console->SetParticipant("exo-a", "P-012", 81.5);
+  ASSERT_TRUE(o.accepted()) << o.detail << o.ack.text;
+  ASSERT_TRUE(console->WaitFor(
+      "exo-a", [](const DeviceInfo& d) { return d.status.participant_code.view() == "P-012"; },
+      ms(2000)));
+  const auto devices = console->Devices();
+  ASSERT_EQ(devices.size(), 2u);
+  EXPECT_EQ(devices[0].device_id, "exo-a");
+  EXPECT_EQ(devices[0].status.state, DeviceState::kIdle);
+  EXPECT_DOUBLE_EQ(devices[0].status.body_mass_kg, 81.5);
+  EXPECT_EQ(devices[1].device_id, "exo-b");
+  EXPECT_TRUE(devices[1].status.participant_code.empty());  // only the addressed device
+}
+
+TEST(Commands, StartRampStopAreAckedAndReachTheLoop) {
+  constexpr int kDomain = 62;
+  auto dev = StartDevice(kDomain, "exo");
+  auto console = Console(kDomain);
+  ASSERT_TRUE(Alive(*console, "exo"));
+  const Outcome start = console->Start("exo");
+  ASSERT_TRUE(start.accepted()) << start.detail;
+  EXPECT_EQ(start.ack.result, AckResult::kAccepted);
+  const Outcome loa = console->SetLoa("exo", 0.3, 0.1);
+  ASSERT_TRUE(loa.accepted()) << loa.ack.text;
+  EXPECT_DOUBLE_EQ(loa.ack.loa_target, 0.3);
+  ASSERT_TRUE(console->WaitFor(
+      "exo",
+      [](const DeviceInfo& d) {
+        return d.status.state == DeviceState::kAssisting && d.status.loa_target == 0.3 &&
+               d.status.loa > 0.0;
+      },
+      ms(2000)));
+  EXPECT_TRUE(StatusOf(*console, "exo").console_present);
+  ASSERT_TRUE(console->Stop("exo").accepted());
+  EXPECT_TRUE(console->WaitFor(
+      "exo", [](const DeviceInfo& d) { return d.status.state == DeviceState::kIdle; }, ms(2000)));
+  const TelemetryRing* ring = console->Telemetry("exo");
+  ASSERT_NE(ring, nullptr);
+  const auto until = Clock::now() + ms(2000);
+  while (ring->stats().received < 250 && Clock::now() < until) std::this_thread::sleep_for(ms(10));
+  EXPECT_GE(ring->stats().received, 250u);  // one second at 250 Hz
+  std::vector<TelemetrySample> last;
+  EXPECT_EQ(ring->CopyLatest(100, &last), 100u);
+  EXPECT_EQ(last.back().seq - last.front().seq, 99u);
+}
+
+TEST(Commands, ParameterSetIsAppliedWholeWithANewVersion) {
+  constexpr int kDomain = 63;
+  auto dev = StartDevice(kDomain, "exo");
+  auto console = Console(kDomain);
+  ASSERT_TRUE(Alive(*console, "exo"));
+  const auto before = console->Device("exo")->params;
+  EXPECT_EQ(before.version, 1u);
+  EXPECT_EQ(before.values.size(), controller::kParamCount);
+  ParamSet p = ParamSet::Defaults();
+  p[ParamId::kGaitKExtLeft] = 2.25;
+  p[ParamId::kGaitKExtRight] = 2.5;
+  const Outcome o = console->SetParams("exo", p, before.version);
+  ASSERT_TRUE(o.accepted()) << o.ack.text;
+  EXPECT_EQ(o.ack.params_version, 2u);
+  ASSERT_TRUE(console->WaitFor(
+      "exo",
+      [](const DeviceInfo& d) { return d.params.version == 2 && d.status.params_version == 2; },
+      ms(2000)));
+  const auto after = console->Device("exo")->params;
+  EXPECT_EQ(after.values[static_cast<std::size_t>(ParamId::kGaitKExtLeft)].value, 2.25);
+  EXPECT_EQ(after.values[static_cast<std::size_t>(ParamId::kGaitKExtRight)].value, 2.5);
+  EXPECT_EQ(after.request_id, o.ack.request_id);
+}
+
+TEST(Commands, SetBasedOnAStaleVersionIsRejected) {
+  constexpr int kDomain = 64;
+  auto dev = StartDevice(kDomain, "exo");
+  auto console = Console(kDomain);
+  ASSERT_TRUE(Alive(*console, "exo"));
+  ParamSet p = ParamSet::Defaults();
+  p[ParamId::kGaitKFlexLeft] = 2.0;
+  ASSERT_TRUE(console->SetParams("exo", p, 1).accepted());
+  p[ParamId::kGaitKFlexLeft] = 3.0;  // a second console that still saw version 1
+  const Outcome o = console->SetParams("exo", p, 1);
+  ASSERT_EQ(o.status, Outcome::Status::kAcked);
+  EXPECT_EQ(o.ack.reason, Reason::kStaleVersion);
+  EXPECT_EQ(o.ack.params_version, 2u);
+}
+
+TEST(Commands, RetriedRequestIsAnsweredAgainButAppliedOnce) {
+  constexpr int kDomain = 65;
+  auto dev = StartDevice(kDomain, "exo");
+  auto console = Console(kDomain);
+  ASSERT_TRUE(Alive(*console, "exo"));
+  Command c;
+  c.device_id = "exo";
+  c.kind = CommandKind::kSetParams;
+  ParamSet p = ParamSet::Defaults();
+  p[ParamId::kStsKLeft] = 1.0;
+  c.values = ToNamedValues(p);
+  c.based_on_version = 1;
+  c.schema_hash = controller::kSchemaHash;
+  c.request_id = console->NextRequestId();
+  const Outcome first = console->SendAndWait(c, ms(1000));
+  ASSERT_TRUE(first.accepted());
+  EXPECT_FALSE(first.ack.duplicate);
+  for (int i = 0; i < 3; ++i) {
+    const Outcome retry = console->SendAndWait(c, ms(1000));  // same request id
+    ASSERT_EQ(retry.status, Outcome::Status::kAcked);
+    EXPECT_TRUE(retry.ack.duplicate);
+    EXPECT_TRUE(retry.ack.accepted());
+    EXPECT_EQ(retry.ack.params_version, 2u);
+  }
+  std::this_thread::sleep_for(ms(300));
+  EXPECT_EQ(console->Device("exo")->params.version, 2u);
+  EXPECT_EQ(StatusOf(*console, "exo").commands_accepted, 1u);
+}
+
+struct BadCase {
+  const char* name;
+  Command command;
+  Reason reason;
+};
+
+TEST(BadInput, EachIsRejectedWithItsReasonAndNothingChanges) {
+  constexpr int kDomain = 66;
+  // Many commands in a row: lift the flood limit (tested on its own below).
+  auto dev = StartDevice(kDomain, "exo", {"--rate-limit", "1000"});
+  auto console = Console(kDomain);
+  ASSERT_TRUE(Alive(*console, "exo"));
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  auto params = [](auto&& edit) {
+    Command c;
+    c.device_id = "exo";
+    c.kind = CommandKind::kSetParams;
+    c.values = ToNamedValues(ParamSet::Defaults());
+    c.based_on_version = 1;
+    c.schema_hash = controller::kSchemaHash;
+    edit(c);
+    return c;
+  };
+  auto loa = [](double t, double r) {
+    Command c;
+    c.device_id = "exo";
+    c.kind = CommandKind::kSetLoa;
+    c.loa_target = t;
+    c.loa_rate_per_s = r;
+    return c;
+  };
+  auto person = [](const char* code, double kg) {
+    Command c;
+    c.device_id = "exo";
+    c.kind = CommandKind::kSetParticipant;
+    c.participant_code = code;
+    c.body_mass_kg = kg;
+    return c;
+  };
+  Command unknown_kind;
+  unknown_kind.device_id = "exo";
+  unknown_kind.kind = static_cast<CommandKind>(99);
+  const std::vector<BadCase> cases = {
+      {"nan", params([&](Command& c) { c.values[0].value = nan; }), Reason::kNonFinite},
+      {"inf", params([](Command& c) { c.values[3].value = INFINITY; }), Reason::kNonFinite},
+      {"above max", params([](Command& c) { c.values[0].value = 99; }), Reason::kOutOfRange},
+      {"below min", params([](Command& c) { c.values[0].value = -1; }), Reason::kOutOfRange},
+      {"unknown name", params([](Command& c) { c.values[5].name = "gait.k_nope"; }),
+       Reason::kUnknownParam},
+      {"missing", params([](Command& c) { c.values.pop_back(); }), Reason::kMissingParam},
+      {"duplicate", params([](Command& c) { c.values.push_back(c.values[1]); }),
+       Reason::kDuplicateParam},
+      {"schema", params([](Command& c) { c.schema_hash = 12345; }), Reason::kSchemaMismatch},
+      {"stale", params([](Command& c) { c.based_on_version = 0; }), Reason::kStaleVersion},
+      {"loa 5", loa(5.0, 0.1), Reason::kAbsurdLoaTarget},
+      {"loa -1", loa(-1.0, 0.1), Reason::kAbsurdLoaTarget},
+      {"loa nan", loa(nan, 0.1), Reason::kNonFinite},
+      {"rate 0", loa(0.5, 0.0), Reason::kBadLoaRate},
+      {"mass nan", person("P1", nan), Reason::kNonFinite},
+      {"mass 5", person("P1", 5.0), Reason::kBadBodyMass},
+      {"code", person("no spaces allowed", 70.0), Reason::kBadParticipantCode},
+      {"kind", unknown_kind, Reason::kUnknownKind},
+  };
+  for (const BadCase& bc : cases) {
+    const Outcome o = console->SendAndWait(bc.command, ms(1000));
+    ASSERT_EQ(o.status, Outcome::Status::kAcked) << bc.name;
+    EXPECT_EQ(o.ack.result, AckResult::kRejected) << bc.name;
+    EXPECT_EQ(o.ack.reason, bc.reason) << bc.name << ": " << o.ack.text;
+    EXPECT_FALSE(o.ack.text.empty()) << bc.name;
+  }
+  // While assisting: non-live parameters and the participant are refused.
+  ASSERT_TRUE(console->Start("exo").accepted());
+  ASSERT_TRUE(console->WaitFor(
+      "exo", [](const DeviceInfo& d) { return d.status.state == DeviceState::kAssisting; },
+      ms(2000)));
+  ParamSet p = ParamSet::Defaults();
+  p[ParamId::kOutTorqueCutoff] = 6.0;
+  EXPECT_EQ(console->SetParams("exo", p, 1).ack.reason, Reason::kRefusedWhileAssisting);
+  EXPECT_EQ(console->SetParticipant("exo", "P2", 70).ack.reason, Reason::kRefusedWhileAssisting);
+  // After an e-stop: start is refused until the fault is cleared.
+  ASSERT_TRUE(console->Estop("exo").accepted());
+  ASSERT_TRUE(console->WaitFor(
+      "exo", [](const DeviceInfo& d) { return d.status.state == DeviceState::kFaulted; },
+      ms(2000)));
+  EXPECT_EQ(console->Start("exo").ack.reason, Reason::kFaultLatched);
+  EXPECT_EQ(console->SetLoa("exo", 0.2, 0.1).ack.reason, Reason::kFaultLatched);
+  // Nothing of the above changed the parameters.
+  std::this_thread::sleep_for(ms(200));
+  EXPECT_EQ(console->Device("exo")->params.version, 1u);
+  EXPECT_EQ(StatusOf(*console, "exo").params_version, 1u);
+}
+
+TEST(BadInput, FloodIsRateLimitedEstopStillPassesAndTheLoopKeepsTime) {
+  constexpr int kDomain = 67;
+  auto dev = StartDevice(kDomain, "exo");
+  auto console = Console(kDomain);
+  ASSERT_TRUE(Alive(*console, "exo"));
+  const DeviceStatus s0 = StatusOf(*console, "exo");
+  const auto t0 = Clock::now();
+  std::atomic<int> accepted{0}, limited{0}, other{0};
+  std::thread flood([&] {
+    for (int i = 0; i < 400; ++i) {
+      const Outcome o = console->SetLoa("exo", 0.0, 0.1);
+      if (o.accepted())
+        ++accepted;
+      else if (o.status == Outcome::Status::kAcked && o.ack.reason == Reason::kRateLimited)
+        ++limited;
+      else
+        ++other;
+    }
+  });
+  std::this_thread::sleep_for(ms(200));
+  const Outcome estop = console->Estop("exo");  // in the middle of the flood
+  flood.join();
+  const double flood_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  ASSERT_TRUE(estop.accepted());
+  EXPECT_LT(estop.rtt_ms, 50.0);
+  EXPECT_GT(limited.load(), 0);
+  EXPECT_EQ(other.load(), 0);
+  // Burst 20 plus 20 per second (ServerOptions defaults), with a little slack.
+  EXPECT_LE(accepted.load(), 20 + static_cast<int>(20 * flood_s) + 2);
+  std::this_thread::sleep_for(ms(300));
+  const DeviceStatus s1 = StatusOf(*console, "exo");
+  EXPECT_EQ(s1.state, DeviceState::kFaulted);
+  const double elapsed_s = static_cast<double>(s1.t_sample_us - s0.t_sample_us) * 1e-6;
+  const double ticks = static_cast<double>(s1.ticks - s0.ticks);
+  EXPECT_GT(ticks, 0.9 * 250.0 * elapsed_s) << "the loop lost time under the flood";
+  EXPECT_LE(s1.overruns - s0.overruns, 2u);
+}
+
+TEST(LateJoiner, SeesTheStatusAndTheAppliedSetAtOnce) {
+  constexpr int kDomain = 68;
+  auto dev = StartDevice(kDomain, "exo");
+  {
+    auto first = Console(kDomain);
+    ASSERT_TRUE(Alive(*first, "exo"));
+    ParamSet p = ParamSet::Defaults();
+    p[ParamId::kDescentLambda] = 0.5;
+    ASSERT_TRUE(first->SetParams("exo", p, 1).accepted());
+    ASSERT_TRUE(first->Start("exo").accepted());
+  }
+  auto late = Console(kDomain);
+  ASSERT_TRUE(Alive(*late, "exo"));
+  const DeviceInfo d = *late->Device("exo");
+  EXPECT_EQ(d.params.version, 2u);
+  EXPECT_EQ(d.params.values[static_cast<std::size_t>(ParamId::kDescentLambda)].value, 0.5);
+  EXPECT_EQ(d.status.state, DeviceState::kAssisting);
+}
+
+TEST(Loss, DeviceKilledWithSigkillIsNoticedWithinOneSecond) {
+  constexpr int kDomain = 69;
+  auto dev = StartDevice(kDomain, "exo");
+  auto console = Console(kDomain);
+  ASSERT_TRUE(Alive(*console, "exo"));
+  std::this_thread::sleep_for(ms(300));
+  const auto t0 = Clock::now();
+  dev->Kill(SIGKILL);
+  ASSERT_TRUE(console->WaitFor(
+      "exo", [](const DeviceInfo& d) { return !d.alive; }, ms(3000)));
+  const double noticed_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  EXPECT_LT(noticed_ms, 1000.0);
+  RecordProperty("noticed_ms", std::to_string(noticed_ms));
+  const Outcome o = console->Start("exo");  // the console refuses to pretend
+  EXPECT_EQ(o.status, Outcome::Status::kDeviceLost);
+  EXPECT_FALSE(console->Device("exo")->lost_reason.empty());
+}
+
+TEST(Loss, ConsoleKilledWithSigkillDeviceHoldsAssistanceAndFreezesTheRamp) {
+  constexpr int kDomain = 70;
+  auto dev = StartDevice(kDomain, "exo");
+  auto watcher = Console(kDomain, ClientRole::kObserver, "observer");  // never commands
+  Proc console(ClientArgs(kDomain));
+  ASSERT_EQ(console.WaitLine("READY", ms(10000)).rfind("READY", 0), 0u) << console.Stderr();
+  ASSERT_EQ(console.Ask("wait-alive exo 10000").rfind("ok", 0), 0u);
+  ASSERT_EQ(Field(console.Ask("send exo start"), "result"), "accepted");
+  // A slow ramp (0.1 /s to 0.8): it is in progress when the console dies.
+  ASSERT_EQ(Field(console.Ask("send exo loa target=0.8 rate=0.1"), "result"), "accepted");
+  ASSERT_TRUE(watcher->WaitFor(
+      "exo", [](const DeviceInfo& d) { return d.alive && d.status.console_present; }, kDiscover));
+  std::this_thread::sleep_for(ms(500));
+  const auto t0 = Clock::now();
+  console.Kill(SIGKILL);
+  const std::string lost = dev->WaitLine("CONSOLE_LOST", ms(3000));
+  const double noticed_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  ASSERT_FALSE(lost.empty());
+  EXPECT_LT(noticed_ms, 1000.0);
+  EXPECT_EQ(Field(lost, "state"), "assisting");  // no loss of assistance mid-stride
+  ASSERT_TRUE(watcher->WaitFor(
+      "exo", [](const DeviceInfo& d) { return !d.status.console_present && d.status.ramp_frozen; },
+      ms(1000)));
+  const double loa0 = StatusOf(*watcher, "exo").loa;
+  std::this_thread::sleep_for(ms(600));
+  const DeviceStatus s = StatusOf(*watcher, "exo");
+  EXPECT_EQ(s.state, DeviceState::kAssisting);
+  EXPECT_GT(s.loa, 0.0);
+  EXPECT_DOUBLE_EQ(s.loa, loa0);  // frozen, neither ramping on nor dropping
+  EXPECT_LT(s.loa, 0.8);
+}
+
+}  // namespace
+}  // namespace exotune::link::test
