@@ -193,12 +193,21 @@ Store Store::Open(const std::string& path, const OpenOptions& o) {
     impl->read_only_reason = "the file is not writable";
   }
 
-  // Classify the file with reads only.
+  // Classify the file with reads only, in one read transaction: another process may be
+  // creating the schema at this instant, and the three reads must see one snapshot
+  // (else a half-seen new file, tables but no application id yet, looks foreign).
   std::int64_t app_id = 0, user_version = 0, objects = 0;
   try {
-    app_id = sql::QueryInt(db, "PRAGMA application_id");
-    user_version = sql::QueryInt(db, "PRAGMA user_version");
-    objects = sql::QueryInt(db, "SELECT count(*) FROM sqlite_schema");
+    sql::Exec(db, "BEGIN", "starting a read transaction");
+    try {
+      app_id = sql::QueryInt(db, "PRAGMA application_id");
+      user_version = sql::QueryInt(db, "PRAGMA user_version");
+      objects = sql::QueryInt(db, "SELECT count(*) FROM sqlite_schema");
+    } catch (...) {
+      sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
+      throw;
+    }
+    sql::Exec(db, "COMMIT", "ending a read transaction");
   } catch (const StorageError& e) {
     if (e.kind() == ErrorKind::kCorrupt || e.kind() == ErrorKind::kNotADatabase) {
       Refuse(ErrorKind::kCorrupt, path, std::string("is damaged (") + e.what() + ")");
