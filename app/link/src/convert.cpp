@@ -7,17 +7,18 @@
 namespace exotune::link::detail {
 
 // Every field of SideTelemetry / SideSample, once (STYLE.md R5).
-#define EXOTUNE_LINK_SIDE_FIELDS(X)                                                                \
-  X(thigh_rad)                                                                                     \
-  X(hip_rad) X(hip_vel_rad_s) X(tau_ext) X(tau_flex) X(eta_ext) X(eta_flex) X(tau_gait) X(tau_sts) \
-      X(eta_sts_vel) X(eta_sts_torso) X(tau_sts_mod) X(alpha) X(attenuation) X(tau_gait_mod)       \
-          X(tau_act) X(tau_scaled_Nm) X(tau_filtered_Nm) X(tau_cmd_Nm) X(tau_measured_Nm)          \
-              X(motor_vel_rad_s) X(power_W) X(motor_temp_C) X(heel_strike) X(limit)
+// clang-format off
+#define EXOTUNE_LINK_SIDE_FIELDS(X) \
+  X(thigh_rad) X(hip_rad) X(hip_vel_rad_s) X(tau_ext) X(tau_flex) X(eta_ext) X(eta_flex) \
+  X(tau_gait) X(tau_sts) X(eta_sts_vel) X(eta_sts_torso) X(tau_sts_mod) X(alpha) \
+  X(attenuation) X(tau_gait_mod) X(tau_act) X(tau_scaled_Nm) X(tau_filtered_Nm) \
+  X(tau_cmd_Nm) X(tau_measured_Nm) X(motor_vel_rad_s) X(power_W) X(motor_temp_C) \
+  X(heel_strike) X(limit)
 
-#define EXOTUNE_LINK_TELEMETRY_FIELDS(X)                                                    \
-  X(seq)                                                                                    \
-  X(t_sample_us) X(torso_rad) X(theta_diff_rad) X(theta_diff_vel_rad_s) X(beta_raw) X(beta) \
-      X(quiet_time_s) X(loa) X(loa_target) X(fault_gain) X(fault) X(limit) X(flags)
+#define EXOTUNE_LINK_TELEMETRY_FIELDS(X) \
+  X(seq) X(t_sample_us) X(torso_rad) X(theta_diff_rad) X(theta_diff_vel_rad_s) X(beta_raw) \
+  X(beta) X(quiet_time_s) X(loa) X(loa_target) X(fault_gain) X(fault) X(limit) X(flags)
+// clang-format on
 
 void ToMsg(const std::string& device_id, const TelemetrySample& s, exotune_msgs_Telemetry* m) {
   CopyString(m->device_id, device_id);

@@ -39,8 +39,8 @@ struct LinkOptions {
   // Automatic liveliness lease of every writer: what each side watches to notice the
   // other's loss within 1 s (STACK.md: 1 s lease noticed after 0.4-0.6 s).
   std::chrono::milliseconds liveliness_lease{800};
-  // Telemetry reliability. Reliable is the default (measured lower latency and no loss
-  // here); best-effort exists so the bench can measure the other choice.
+  // Telemetry reliability. Reliable is the default (lost samples are repaired; both were
+  // lossless on loopback, README "Measured"); best-effort exists so the bench can compare.
   bool telemetry_reliable = true;
   // Extra Cyclone XML inserted inside <Domain> (e.g. <General><Interfaces>...), or "".
   std::string extra_domain_xml;
