@@ -2,6 +2,9 @@
 # (DESIGN.md section 6, issue 5). Cyclone DDS 0.10 C API from Debian, wrapped in RAII.
 #   exotune_link_msgs  the IDL contract compiled by idlc (generated C, its own flags)
 #   exotune_link       LinkServer (device), LinkClient (console), validation, queues
+if(NOT EXOTUNE_BUILD_DDS)
+  return()
+endif()
 find_package(CycloneDDS REQUIRED)
 
 # idlc_generate makes an INTERFACE target whose sources would be compiled into every
