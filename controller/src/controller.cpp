@@ -87,6 +87,9 @@ LoaRequestResult Controller::RequestLoa(double target, double rate_per_s) {
 }
 
 void Controller::Latch(Fault f) {
+  // An emergency stop does not ramp: the next command is zero torque, whatever
+  // else is latched already.
+  if (f == Fault::kEstop) fault_gain_ = 0.0;
   if (fault_ == Fault::kNone && IsLatching(f)) {
     fault_ = f;
     loa_target_ = 0.0;

@@ -346,3 +346,25 @@ TEST(LevelOfAssistance, ClampedRequestIsReportedWhileRamping) {
 }
 }  // namespace
 }  // namespace exotune::controller
+
+namespace exotune::controller {
+namespace {
+TEST(Faults, EstopCommandsZeroTorqueOnTheNextTick) {
+  auto c = testing::MakeAssistingController();
+  ControllerOutput o;
+  for (int k = 0; k < 400; ++k) {
+    o = c.Tick(testing::MakeInput(0.5, -0.2, 0.1, 1000000 + std::uint64_t(k) * 4000),
+               testing::kDt_s);
+  }
+  ASSERT_LT(o.side[0].tau_cmd_Nm, -20.0);
+  c.RaiseFault(Fault::kActuatorOverTemp);  // a ramping fault first ...
+  o = c.Tick(testing::MakeInput(0.5, -0.2, 0.1, 1000000 + 400 * 4000), testing::kDt_s);
+  ASSERT_NE(o.side[0].tau_cmd_Nm, 0.0);
+  c.RaiseFault(Fault::kEstop);  // ... then the stop: no ramp
+  o = c.Tick(testing::MakeInput(0.5, -0.2, 0.1, 1000000 + 401 * 4000), testing::kDt_s);
+  EXPECT_EQ(o.side[0].tau_cmd_Nm, 0.0);
+  EXPECT_EQ(o.side[1].tau_cmd_Nm, 0.0);
+  EXPECT_EQ(o.fault, Fault::kActuatorOverTemp);  // the first fault stays the latched one
+}
+}  // namespace
+}  // namespace exotune::controller

@@ -134,7 +134,9 @@ class Controller {
   void FreezeRamp(bool frozen) { ramp_frozen_ = frozen; }
   // Clear a latched fault. Assistance restarts from LoA 0 (it never jumps back).
   void ClearFault();
-  // Latch a fault found outside the law (device, loop): torque ramps to zero.
+  // Latch a fault found outside the law (device, loop): torque ramps to zero over
+  // safety.fault_ramp. Fault::kEstop (here or ControllerInput::estop) does not ramp:
+  // the very next Tick commands zero torque.
   void RaiseFault(Fault f);
   Fault fault() const { return fault_; }
   double loa() const { return loa_; }
