@@ -1,0 +1,19 @@
+# exotune: the console executable. The composition root of the UI: views (exotune_ui),
+# a device source (local simulation now; the DDS link client later) and a record store
+# (in memory now; the SQLite storage library later), plus the render backends.
+add_library(exotune_console_core STATIC
+  console_app.cpp
+  local_sim_source.cpp
+  record_store.cpp
+)
+target_include_directories(exotune_console_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(exotune_console_core PUBLIC exotune::ui exotune::controller)
+target_compile_options(exotune_console_core PRIVATE ${EXOTUNE_WARNINGS})
+
+if(TARGET exotune_ui_offscreen AND TARGET exotune_ui_desktop)
+  add_executable(exotune main.cpp)
+  target_link_libraries(exotune PRIVATE exotune_console_core exotune::params_io
+    exotune_ui_offscreen exotune_ui_desktop CLI11::CLI11)
+  target_compile_options(exotune PRIVATE ${EXOTUNE_WARNINGS})
+  target_compile_definitions(exotune PRIVATE EXOTUNE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+endif()

@@ -1,0 +1,282 @@
+// exotune: the clinician's console (issue 7).
+//
+//   exotune [console] [--offscreen] [--size WxH] [--script FILE] [--screenshots DIR]
+//           [--data DIR] [--frames N] [--duration S] [--font-scale F]
+//           [--bench-frames N]
+//
+// Desktop (default): a GLFW window. --offscreen: OSMesa, no display needed; with a
+// script it runs the script and exits 0 (or 1 with the failing line); frames advance
+// device time by a fixed 1/60 s so a run gives the same pixels every time.
+// --bench-frames N: offscreen, every panel open, 60 s of telemetry in a 60 s window;
+// prints ui.frame_ms_p50 and ui.frame_ms_p99 over N frames.
+#include <imgui.h>
+#include <imgui_internal.h>
+#include <malloc.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <exotune/io/normative_csv.hpp>
+#include <exotune/ui/automation.hpp>
+#include <exotune/ui/theme.hpp>
+#include <exotune/ui/views.hpp>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "backend.hpp"
+#include "console_app.hpp"
+#include "local_sim_source.hpp"
+#include "record_store.hpp"
+
+namespace {
+
+using namespace exotune;
+namespace fs = std::filesystem;
+
+constexpr double kFrameDt_s = 1.0 / 60.0;  // offscreen: fixed, for determinism
+
+struct Options {
+  bool offscreen = false;
+  std::string size = "1280x800";
+  std::string script, screenshots = ".", data;
+  int frames = 0;
+  double duration_s = 0.0;
+  float font_scale = 1.0f;
+  int bench_frames = 0;
+};
+
+std::string DefaultDataDir() {
+  if (const char* env = std::getenv("EXOTUNE_ROOT")) return std::string(env) + "/assets/normative";
+#ifdef EXOTUNE_SOURCE_DIR
+  return std::string(EXOTUNE_SOURCE_DIR) + "/assets/normative";
+#else
+  return "assets/normative";
+#endif
+}
+
+int Run(const Options& o) {
+  // The renderer reallocates its vertex buffers every frame. With glibc's default
+  // threshold those blocks are mmap'ed and unmapped each time, and the page faults cost
+  // more than drawing: keep them on the heap (measured: ~12 % of a frame in faults).
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 128 << 20);
+  int w = 1280, h = 800;
+  if (std::sscanf(o.size.c_str(), "%dx%d", &w, &h) != 2) {
+    std::cerr << "exotune: --size must be WxH, e.g. 1280x800\n";
+    return 2;
+  }
+  std::vector<controller::NormativeActivity> normative;
+  try {
+    normative = io::ReadNormativeDir(o.data.empty() ? DefaultDataDir() : o.data);
+  } catch (const std::exception& e) {
+    std::cerr << "exotune: normative data: " << e.what() << " (the preview will be empty)\n";
+  }
+
+  IMGUI_CHECKVERSION();
+  ImGui::CreateContext();
+  ImGuiIO& io = ImGui::GetIO();
+  io.IniFilename = nullptr;  // fixed layout; nothing to remember between runs
+  io.ConfigFlags |= ImGuiConfigFlags_NavEnableKeyboard;
+  const bool offscreen = o.offscreen || o.bench_frames > 0;
+  std::string err;
+  std::unique_ptr<ui::RenderBackend> backend =
+      offscreen ? ui::MakeOffscreenBackend(w, h, &err)
+                : ui::MakeDesktopBackend(w, h, "exotune console", &err);
+  if (!backend) {
+    std::cerr << "exotune: " << err << "\n";
+    return 1;
+  }
+  if (offscreen) {
+    ui::SetKeyMap(io);
+    io.DeltaTime = static_cast<float>(kFrameDt_s);
+    io.MousePos = ImVec2(-FLT_MAX, -FLT_MAX);
+  }
+  float scale = o.font_scale;
+  const ui::FontStatus fonts = ui::LoadFonts(scale);
+  if (!fonts.loaded) std::cerr << "exotune: " << fonts.message << "\n";
+  ui::ApplyStyle(scale);
+  backend->RebuildFontTexture();
+  backend->SetClearColor(ui::kBackgroundRgb[0], ui::kBackgroundRgb[1], ui::kBackgroundRgb[2]);
+
+  console::LocalSimSource device(normative);
+  console::MemoryStore store;
+  console::ConsoleApp app(device, store, normative);
+  app.view().font_scale = scale;
+
+  ui::WidgetRegistry registry;
+  ui::SetWidgetRegistry(&registry);
+  ui::ScriptRunner runner;
+  const bool scripted = !o.script.empty();
+  if (scripted && !runner.LoadFile(o.script, &err)) {
+    std::cerr << "exotune: " << err << "\n";
+    return 2;
+  }
+  if (scripted) {
+    std::error_code ec;
+    fs::create_directories(o.screenshots, ec);
+    backend->SetReadback(true);
+  }
+  ui::ScriptHost host;
+  host.query = [&](std::string_view q) { return app.Query(q); };
+  host.echo = [](const std::string& s) { std::cout << s << "\n"; };
+  host.screenshot = [&](const std::string& name, const std::string& window) -> std::string {
+    int x = 0, y = 0, cw = 0, ch = 0;
+    if (!window.empty()) {
+      ImGuiWindow* win = ImGui::FindWindowByName(window.c_str());
+      if (!win) return "no window \"" + window + "\"";
+      x = static_cast<int>(win->Pos.x);
+      y = static_cast<int>(win->Pos.y);
+      cw = static_cast<int>(win->Size.x);
+      ch = static_cast<int>(win->Size.y);
+    }
+    const std::string path = (fs::path(o.screenshots) / (name + ".png")).string();
+    const std::string e = ui::WritePng(path, backend->Capture(x, y, cw, ch));
+    if (e.empty()) std::cout << "screenshot: " << path << "\n";
+    return e;
+  };
+
+  // Bench: fill 60 s of telemetry first, show it all in a 60 s window.
+  double device_t = 0.0;
+  if (o.bench_frames > 0) {
+    app.Execute([] {
+      ui::UiIntents i;
+      i.Push(ui::intent::StartAssistance{});
+      i.Push(ui::intent::SetLoaTarget{0.3, 0.1});
+      return i;
+    }());
+    for (int k = 0; k < 3600; ++k) {
+      device_t += kFrameDt_s;
+      app.Update(device_t);
+    }
+    app.view().traces_window_s = 60.0;
+  }
+
+  std::vector<double> frame_ms;
+  double cpu_update_ms = 0, cpu_draw_ms = 0, cpu_render_ms = 0;  // bench breakdown (CPU)
+  auto cpu_now = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+  };
+  const auto t_start = std::chrono::steady_clock::now();
+  int frame = 0;
+  int exit_code = 0;
+  ui::UiIntents intents;
+  for (;;) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (offscreen) {
+      device_t += kFrameDt_s;
+    } else {
+      device_t = std::chrono::duration<double>(t0 - t_start).count();
+    }
+    const double c0 = cpu_now();
+    app.Update(device_t);
+    const double c1 = cpu_now();
+    if (const float s = app.pending_font_scale(); s > 0.0f) {
+      scale = s;
+      ui::LoadFonts(scale);
+      ui::ApplyStyle(scale);
+      backend->RebuildFontTexture();
+      app.view().font_scale = scale;
+      app.clear_font_scale_request();
+    }
+    if (scripted) runner.BeforeFrame(io, registry, host);
+    if (!backend->BeginFrame()) break;
+    if (offscreen) io.DeltaTime = static_cast<float>(kFrameDt_s);
+    ImGui::NewFrame();
+    registry.BeginFrame();
+    intents.Clear();
+    ui::DrawConsole(app.model(), app.view(), intents);
+    ImGui::Render();
+    const double c2 = cpu_now();
+    // Offscreen scripts rasterise only the frames they capture (see wants_render).
+    if (!(offscreen && scripted && !runner.wants_render())) backend->EndFrame(ImGui::GetDrawData());
+    const double c3 = cpu_now();
+    cpu_update_ms += c1 - c0;
+    cpu_draw_ms += c2 - c1;
+    cpu_render_ms += c3 - c2;
+    if (scripted) runner.AfterFrame(host);
+    app.Execute(intents);
+    const auto t1 = std::chrono::steady_clock::now();
+    frame_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    ++frame;
+
+    if (scripted && runner.done()) {
+      if (runner.failed()) {
+        std::cerr << "exotune: " << runner.error() << "\n";
+        exit_code = 1;
+      }
+      break;
+    }
+    if (o.bench_frames > 0 && frame >= o.bench_frames) break;
+    if (o.frames > 0 && frame >= o.frames) break;
+    if (o.duration_s > 0 && device_t >= o.duration_s) break;
+    if (offscreen && !scripted && o.bench_frames == 0 && o.frames == 0 && o.duration_s == 0) break;
+  }
+
+  if (o.bench_frames > 0 && !frame_ms.empty()) {
+    // The first frames build the font texture and warm caches: not the steady state.
+    std::vector<double> v(frame_ms.begin() + std::min<std::size_t>(10, frame_ms.size() - 1),
+                          frame_ms.end());
+    std::sort(v.begin(), v.end());
+    auto pct = [&](double p) {
+      return v[std::min(v.size() - 1, static_cast<std::size_t>(p * v.size()))];
+    };
+    std::printf("ui.frame_ms_p50 %.2f\nui.frame_ms_p99 %.2f\n", pct(0.50), pct(0.99));
+    const double n = static_cast<double>(frame_ms.size());
+    std::fprintf(stderr,
+                 "exotune bench: %zu frames, %s; CPU per frame: update %.2f ms, views %.2f ms, "
+                 "render %.2f ms (all threads); %d vertices\n",
+                 v.size(), backend->Describe().c_str(), cpu_update_ms / n, cpu_draw_ms / n,
+                 cpu_render_ms / n, ImGui::GetDrawData() ? ImGui::GetDrawData()->TotalVtxCount : 0);
+    if (ImDrawData* dd = ImGui::GetDrawData()) {
+      int cmds = 0;
+      for (int i = 0; i < dd->CmdListsCount; ++i) cmds += dd->CmdLists[i]->CmdBuffer.Size;
+      std::fprintf(stderr, "exotune bench: %d draw lists, %d draw calls, %d indices\n",
+                   dd->CmdListsCount, cmds, dd->TotalIdxCount);
+    }
+  }
+  ui::SetWidgetRegistry(nullptr);
+  backend.reset();
+  ImGui::DestroyContext();
+  return exit_code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // `./exotune console ARGS` passes ARGS; accept a leading "console" as well.
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (!args.empty() && args[0] == "console") args.erase(args.begin());
+  CLI::App cli{"exotune: the clinician's console for the hip exoskeleton"};
+  Options o;
+  cli.add_flag("--offscreen", o.offscreen, "Render offscreen with OSMesa (no display needed)");
+  cli.add_option("--size", o.size, "Window or image size WxH")->capture_default_str();
+  cli.add_option("--script", o.script, "Run a script of UI actions (see ui/README.md)");
+  cli.add_option("--screenshots", o.screenshots, "Folder for the script's screenshots")
+      ->capture_default_str();
+  cli.add_option("--data", o.data, "Normative data folder (default: assets/normative)");
+  cli.add_option("--frames", o.frames, "Stop after N frames");
+  cli.add_option("--duration", o.duration_s, "Stop after S seconds");
+  cli.add_option("--font-scale", o.font_scale, "Font and size scale (high-DPI screens)")
+      ->check(CLI::Range(0.75, 2.5));
+  cli.add_option("--bench-frames", o.bench_frames,
+                 "Benchmark: offscreen, N frames, print ui.frame_ms_p50/p99");
+  std::reverse(args.begin(), args.end());
+  try {
+    cli.parse(args);
+  } catch (const CLI::ParseError& e) {
+    return cli.exit(e);
+  }
+  try {
+    return Run(o);
+  } catch (const std::exception& e) {
+    std::cerr << "exotune: " << e.what() << "\n";
+    return 1;
+  }
+}

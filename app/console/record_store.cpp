@@ -1,0 +1,55 @@
+#include "record_store.hpp"
+
+#include <stdexcept>
+
+namespace exotune::console {
+
+void MemoryStore::CreateParticipant(const ParticipantRecord& p) {
+  if (p.code.empty()) throw std::runtime_error("a participant needs a code");
+  for (const auto& q : participants_)
+    if (q.code == p.code) throw std::runtime_error("participant " + p.code + " already exists");
+  participants_.push_back(p);
+}
+
+std::vector<VersionRecord> MemoryStore::Versions(const std::string& code) {
+  for (const auto& v : versions_)
+    if (v.code == code) return v.list;
+  return {};
+}
+
+int MemoryStore::SaveVersion(const std::string& code, const VersionRecord& v) {
+  for (auto& e : versions_) {
+    if (e.code != code) continue;
+    VersionRecord r = v;
+    r.version = e.list.empty() ? 1 : e.list.back().version + 1;
+    e.list.push_back(r);
+    return r.version;
+  }
+  VersionRecord r = v;
+  r.version = 1;
+  versions_.push_back({code, {r}});
+  return 1;
+}
+
+int MemoryStore::StartSession(const std::string& code, double t_s) {
+  sessions_.push_back({code, t_s, -1, {}});
+  return static_cast<int>(sessions_.size());
+}
+
+void MemoryStore::EndSession(int session, double t_s) {
+  if (session >= 1 && session <= static_cast<int>(sessions_.size()))
+    sessions_[static_cast<std::size_t>(session - 1)].end_s = t_s;
+}
+
+void MemoryStore::AddEvent(int session, const EventRecord& e) {
+  if (session >= 1 && session <= static_cast<int>(sessions_.size()))
+    sessions_[static_cast<std::size_t>(session - 1)].events.push_back(e);
+}
+
+std::vector<EventRecord> MemoryStore::Events(int session) {
+  if (session >= 1 && session <= static_cast<int>(sessions_.size()))
+    return sessions_[static_cast<std::size_t>(session - 1)].events;
+  return {};
+}
+
+}  // namespace exotune::console
