@@ -1,35 +1,341 @@
-// The daemon's command line (issue 4). The loop itself is not built yet: this parses
-// and checks the documented flags so scripts can rely on them, then refuses to run.
+// The daemon's command line (issue 4; app/controller/README.md): builds the devices
+// (simulated or real), the runtime and its loop thread, handles SIGINT/SIGTERM (ramp to
+// zero, exit motor mode, exit 0), and writes the loop statistics at exit.
+#include <pthread.h>
+#include <signal.h>
+
+#include <atomic>
+#include <chrono>
 #include <cstdio>
+#include <exotune/io/param_file.hpp>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
+#include <thread>
 
 #include "cli_util.hpp"
 #include "tools.hpp"
 
+#ifdef EXOTUNE_HAVE_RUNTIME
+#include "exotune/device/can_bus.hpp"
+#include "exotune/device/serial_port.hpp"
+#include "runtime/device_runtime.hpp"
+#include "runtime/faults.hpp"
+#include "runtime/recorder.hpp"
+#include "runtime/rt_loop.hpp"
+#include "runtime/sim_exo.hpp"
+#endif
+
 namespace exotune::controller_cli {
+
+#ifdef EXOTUNE_HAVE_RUNTIME
+namespace {
+
+using namespace exotune::runtime;
+
+std::string StatusLine(const RuntimeStatus& s) {
+  char buf[320];
+  std::snprintf(buf, sizeof buf,
+                "state=%s fault=%u (%s) loa=%.3f target=%.3f params_v=%llu motors=%s/%s "
+                "temp=%.1f/%.1fC calibration=%.*s",
+                std::string(ToString(s.state)).c_str(), unsigned(s.fault),
+                std::string(controller::ToString(s.fault)).c_str(), s.loa, s.loa_target,
+                static_cast<unsigned long long>(s.params_version),
+                std::string(device::ToString(s.motor[0].state)).c_str(),
+                std::string(device::ToString(s.motor[1].state)).c_str(), s.motor[0].temperature_C,
+                s.motor[1].temperature_C, int(s.calibration_text.size()),
+                s.calibration_text.data());
+  return buf;
+}
+
+// --commands: one command a line on stdin, for the lab bench and scripts without a
+// console: start | stop | estop | clear | loa X [RATE] | calibrate [S] | freeze 0|1 |
+// inject KIND [TARGET] [DURATION] [CODE] (simulator) | status | quit
+void CommandReader(DeviceRuntime* rt, SimExoskeleton* sim, std::atomic<bool>* quit) {
+  std::string line;
+  while (!quit->load() && std::getline(std::cin, line)) {
+    std::istringstream in(line);
+    std::string cmd;
+    if (!(in >> cmd)) continue;
+    CommandResult r;
+    bool show = true;
+    if (cmd == "start") {
+      r = rt->Start();
+    } else if (cmd == "stop") {
+      r = rt->Stop();
+    } else if (cmd == "estop") {
+      rt->EStop();
+      r = {true, Reason::kOk, "e-stop sent"};
+    } else if (cmd == "clear") {
+      r = rt->ClearFault();
+    } else if (cmd == "loa") {
+      double x = -1, rate = 1.0;
+      in >> x >> rate;
+      r = rt->SetLoa(x, rate);
+    } else if (cmd == "calibrate") {
+      double d = 0.0;
+      in >> d;
+      r = rt->Calibrate(d);
+    } else if (cmd == "freeze") {
+      int f = 1;
+      in >> f;
+      rt->FreezeRamp(f != 0);
+      r = {true, Reason::kOk, f ? "ramp frozen (console lost)" : "ramp resumed"};
+    } else if (cmd == "inject" && sim) {
+      std::vector<std::string> w;
+      for (std::string s; in >> s;) w.push_back(s);
+      try {
+        sim->Inject(ParseFaultSpec(0.0, w));
+        r = {true, Reason::kOk, "injected"};
+      } catch (const std::exception& e) {
+        std::printf("error: %s\n", e.what());
+        show = false;
+      }
+    } else if (cmd == "status") {
+      std::printf("%s\n", StatusLine(rt->status()).c_str());
+      show = false;
+    } else if (cmd == "quit") {
+      rt->RequestShutdown();
+      show = false;
+    } else {
+      std::printf("error: unknown command '%s'\n", cmd.c_str());
+      show = false;
+    }
+    if (show) {
+      std::printf("%s: %s (reason %u: %.*s)%s\n", cmd.c_str(), r.accepted ? "accepted" : "refused",
+                  unsigned(r.reason), int(r.text.size()), r.text.data(),
+                  r.clamped ? " [clamped]" : "");
+    }
+    std::fflush(stdout);
+  }
+}
+
+}  // namespace
+#endif
 
 int RunDaemon(int argc, char** argv) {
   CLI::App app{"exotune-controller: the exoskeleton's control-loop daemon.", "exotune-controller"};
   app.set_help_flag("--help-daemon", "the daemon's options");
-  bool sim = false;
-  std::string scenario, can, imu_left, imu_right, imu_torso, stats_json;
-  double rate_hz = 250.0, duration_s = 0.0;
+  bool sim = false, start = false, commands = false;
+  std::string scenario, can, imu_left, imu_right, imu_torso, stats_json, record, params_file;
+  std::string profile_name = "ak80-9", participant = "unset", normative;
+  double rate_hz = 250.0, duration_s = 0.0, mass_kg = 70.0, loa = 0.0, status_every = 0.0;
+  int imu_baud = 921600, cpu = -1;
   app.add_flag("--sim", sim, "run the simulated exoskeleton");
-  app.add_option("--scenario", scenario, "scenario file for --sim");
+  app.add_option("--scenario", scenario, "scenario file for --sim (default: the built-in demo)");
+  app.add_option("--normative", normative, "normative data folder for --sim");
   app.add_option("--can", can, "SocketCAN interface of the AK80-9s");
   app.add_option("--imu-left", imu_left, "serial device of the left thigh IMU");
   app.add_option("--imu-right", imu_right, "serial device of the right thigh IMU");
   app.add_option("--imu-torso", imu_torso, "serial device of the torso IMU");
+  app.add_option("--imu-baud", imu_baud, "IMU serial baud rate");
   app.add_option("--rate", rate_hz, "loop rate [Hz]")->check(CLI::Range(1.0, 1000.0));
   app.add_option("--duration", duration_s, "run this long [s], then exit cleanly");
   app.add_option("--stats-json", stats_json, "write loop statistics here at exit");
+  app.add_option("--record-inputs", record, "record the law's inputs (replay log format)");
+  app.add_option("--params", params_file, "parameter file (default: the table's defaults)");
+  app.add_option("--mass", mass_kg, "participant body mass [kg]");
+  app.add_option("--participant", participant, "participant code");
+  app.add_option("--profile", profile_name, "AK80-9 firmware profile");
+  app.add_flag("--start", start, "start assisting as soon as ready");
+  app.add_option("--loa", loa, "level of assistance asked for with --start (or kept for Start)")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_flag("--commands", commands, "read commands from stdin (see README)");
+  app.add_option("--status-every", status_every, "print a status line every S seconds");
+  app.add_option("--cpu", cpu, "pin the loop thread to this CPU");
   if (argc <= 1) {
     std::fputs(app.help().c_str(), stderr);
     return 2;
   }
   if (const int rc = ParseOrExit(app, argc, argv); rc >= 0) return rc;
-  std::fprintf(stderr, "exotune-controller: the control loop is not built yet (issue 4)\n");
+#ifndef EXOTUNE_HAVE_RUNTIME
+  std::fprintf(stderr, "exotune-controller: built without the device layer\n");
   return 1;
+#else
+  const bool hw = !can.empty() || !imu_left.empty() || !imu_right.empty() || !imu_torso.empty();
+  if (sim == hw) {
+    std::fprintf(stderr,
+                 "exotune-controller: give either --sim or --can IFACE --imu-left DEV "
+                 "--imu-right DEV --imu-torso DEV\n");
+    return 2;
+  }
+  if (hw && (can.empty() || imu_left.empty() || imu_right.empty() || imu_torso.empty())) {
+    std::fprintf(stderr,
+                 "exotune-controller: hardware needs --can, --imu-left, --imu-right and "
+                 "--imu-torso\n");
+    return 2;
+  }
+  if (!scenario.empty() && !sim) {
+    std::fprintf(stderr, "exotune-controller: --scenario needs --sim\n");
+    return 2;
+  }
+  const auto* profile = device::ak80::FindProfile(profile_name);
+  if (!profile) {
+    std::fprintf(stderr, "exotune-controller: unknown --profile '%s'\n", profile_name.c_str());
+    return 2;
+  }
+
+  RuntimeConfig cfg;
+  cfg.rate_hz = rate_hz;
+  cfg.profile = profile;
+  cfg.body_mass_kg = mass_kg;
+  cfg.participant_code = participant;
+  cfg.autostart = start;
+  cfg.autostart_loa = loa;
+  if (!params_file.empty()) {
+    try {
+      cfg.params = io::ReadParamFile(params_file).params;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "exotune-controller: %s\n", e.what());
+      return 2;
+    }
+  }
+  // GX5 decimations for its base rates (1 kHz IMU, 500 Hz filter; PROTOCOLS.md 3.3,
+  // UNVERIFIED per device: read them with Get Base Rate on the bench).
+  const auto imu_dec = static_cast<std::uint16_t>(std::max(1.0, 1000.0 / rate_hz));
+  const auto filt_dec = static_cast<std::uint16_t>(std::max(1.0, 500.0 / rate_hz));
+  cfg.gx5.imu = {{0x04, imu_dec}, {0x05, imu_dec}, {0x12, imu_dec}};
+  cfg.gx5.filter = {{0x11, filt_dec}, {0x10, filt_dec}, {0x05, filt_dec}};
+
+  // Signals: blocked in every thread; the main thread takes them with sigtimedwait.
+  sigset_t sigs;
+  sigemptyset(&sigs);
+  sigaddset(&sigs, SIGINT);
+  sigaddset(&sigs, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
+
+  std::unique_ptr<SimExoskeleton> world;
+  std::unique_ptr<device::SocketCanBus> can_bus;
+  std::array<std::unique_ptr<device::PosixSerialPort>, 3> ports;
+  DeviceSet devices;
+  try {
+    if (sim) {
+      if (normative.empty()) normative = std::string(EXOTUNE_SOURCE_DIR) + "/assets/normative";
+      Scenario sc = scenario.empty() ? Scenario::FromText(Scenario::DefaultText(), normative,
+                                                          "built-in scenario")
+                                     : Scenario::FromFile(scenario, normative);
+      SimExoConfig sc_cfg;
+      sc_cfg.imu_rate_hz = rate_hz;
+      world = std::make_unique<SimExoskeleton>(std::move(sc), *profile, sc_cfg);
+      devices = world->devices();
+    } else {
+      can_bus = std::make_unique<device::SocketCanBus>(can, device::SocketCanBus::Options{});
+      const std::string* paths[3] = {&imu_left, &imu_right, &imu_torso};
+      for (std::size_t i = 0; i < 3; ++i)
+        ports[i] = std::make_unique<device::PosixSerialPort>(*paths[i], imu_baud);
+      devices = {can_bus.get(), {ports[0].get(), ports[1].get(), ports[2].get()}, nullptr};
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "exotune-controller: %s\n", e.what());
+    return 2;
+  }
+
+  DeviceRuntime rt(cfg, devices);
+  rt.Configure();  // throws with the device's name; main() reports it (exit 1)
+  std::unique_ptr<InputRecorder> recorder;
+  if (!record.empty()) {
+    recorder = std::make_unique<InputRecorder>(record, rate_hz);
+    rt.SetRecordQueue(&recorder->queue());
+    recorder->Start();
+  }
+  RtLoopOptions lo;
+  lo.rate_hz = rate_hz;
+  lo.duration_s = duration_s;
+  lo.cpu = cpu;
+  RtLoop loop(&rt, lo);
+  loop.Start();
+  std::atomic<bool> quit{false};
+  std::thread reader;
+  if (commands) {
+    reader = std::thread(CommandReader, &rt, world.get(), &quit);
+    reader.detach();  // blocked in getline; ends with the process
+  }
+
+  auto last_status = std::chrono::steady_clock::now();
+  bool signalled = false;
+  TelemetryRecord sink;
+  while (loop.running()) {
+    timespec wait{0, 50'000'000};
+    const int sig = sigtimedwait(&sigs, nullptr, &wait);
+    if (sig == SIGINT || sig == SIGTERM) {
+      if (!signalled)
+        std::fprintf(stderr, "exotune-controller: %s: ramping to zero, leaving motor mode\n",
+                     sig == SIGINT ? "SIGINT" : "SIGTERM");
+      signalled = true;
+      rt.RequestShutdown();
+    }
+    // Without a link the telemetry is drained here (the link's tx thread does it there).
+    while (rt.telemetry().TryPop(&sink)) {
+    }
+    if (status_every > 0 && std::chrono::steady_clock::now() - last_status >
+                                std::chrono::duration<double>(status_every)) {
+      last_status = std::chrono::steady_clock::now();
+      std::fprintf(stderr, "%s\n", StatusLine(rt.status()).c_str());
+    }
+  }
+  loop.Join();
+  quit = true;
+  if (recorder) recorder->Stop();
+
+  const LoopStats st = loop.stats();
+  const RuntimeStatus s = rt.status();
+  std::fprintf(stderr,
+               "exotune-controller: stopped after %.1f s, %llu ticks, %llu overruns, jitter "
+               "p99 %.0f us, CPU %.1f %%; %s\n",
+               st.duration_s, static_cast<unsigned long long>(st.ticks),
+               static_cast<unsigned long long>(st.overruns), st.jitter_p99_us, st.process_cpu_pct,
+               StatusLine(s).c_str());
+  if (!stats_json.empty()) {
+    nlohmann::ordered_json j;
+    j["rate_hz"] = st.rate_hz;
+    j["duration_s"] = st.duration_s;
+    j["ticks"] = st.ticks;
+    j["overruns"] = st.overruns;
+    j["missed_deadlines"] = st.missed_deadlines;
+    j["jitter_us"] = {
+        {"p50", st.jitter_p50_us}, {"p99", st.jitter_p99_us}, {"max", st.jitter_max_us}};
+    j["wake_latency_us"] = {
+        {"p50", st.wake_p50_us}, {"p99", st.wake_p99_us}, {"max", st.wake_max_us}};
+    j["compute_us"] = {
+        {"p50", st.compute_p50_us}, {"p99", st.compute_p99_us}, {"max", st.compute_max_us}};
+    j["cpu_pct"] = {{"loop_thread", st.loop_cpu_pct}, {"process", st.process_cpu_pct}};
+    j["realtime"] = st.realtime;
+    j["memory_locked"] = st.memory_locked;
+    j["warnings"] = st.warnings;
+    j["final_state"] = std::string(ToString(s.state));
+    j["fault"] = static_cast<unsigned>(s.fault);
+    j["first_cause"] = static_cast<unsigned>(s.first_cause);
+    nlohmann::json recent = nlohmann::json::array();
+    for (auto f : s.recent_faults) {
+      if (f) recent.push_back(f);
+    }
+    j["recent_faults"] = recent;
+    j["motors_exited"] = s.motor[0].state != device::LifecycleState::kActive &&
+                         s.motor[1].state != device::LifecycleState::kActive;
+    j["telemetry_dropped"] = s.telemetry_dropped;
+    j["torque_clamped"] = s.torque_clamped;
+    if (recorder) {
+      j["rows_recorded"] = recorder->rows_written();
+      j["replayable_rows"] = s.replayable_rows;
+      j["record_dropped"] = recorder->dropped();
+    }
+    std::ofstream out(stats_json);
+    out << j.dump(2) << "\n";
+    if (!out) {
+      std::fprintf(stderr, "exotune-controller: cannot write %s\n", stats_json.c_str());
+      return 1;
+    }
+  }
+  if (recorder && (recorder->write_failed() || recorder->dropped() > 0)) {
+    std::fprintf(stderr, "exotune-controller: the input log is incomplete (%llu rows dropped)\n",
+                 static_cast<unsigned long long>(recorder->dropped()));
+    return 1;
+  }
+  return 0;
+#endif
 }
 
 }  // namespace exotune::controller_cli

@@ -64,7 +64,7 @@ void Ak80Bus::Configure() {
   for (int n = 0; n < 1024 && bus_->Receive(&f, Deadline::Now()).ok(); ++n) {
   }
   counters_ = {};
-  last_bus_status_ = Status::Ok();
+  poll_status_ = send_status_ = Status::Ok();
   for (std::size_t i = 0; i < count_; ++i) {
     Motor& m = motors_[i];
     const int id = m.id;
@@ -83,9 +83,9 @@ void Ak80Bus::Cleanup() {
 
 Status Ak80Bus::SendFrame(Motor& m, const CanFrame& f, std::uint64_t now_us) {
   const Status s = bus_->Send(f, Deadline::Now());
+  send_status_ = s;
   if (!s.ok()) {
     ++counters_.send_failures;
-    last_bus_status_ = s;
     return s;
   }
   m.last_sent = f;
@@ -236,11 +236,11 @@ Status Ak80Bus::Poll(std::uint64_t now_us) {
     if (s.code == StatusCode::kTimeout) break;
     if (!s.ok()) {
       result = s;
-      last_bus_status_ = s;
       if (!f.error) break;  // interface down or I/O error: nothing more to read now
     }
     OnFrame(f, now_us);
   }
+  poll_status_ = result;
   for (std::size_t i = 0; i < count_; ++i) AdvanceStep(motors_[i], now_us);
   return result;
 }

@@ -45,3 +45,25 @@ exotune_add_test(NAME exotune_test_device_sim
   SOURCES sim_ak80_test.cpp
   LIBS exotune::device_sim
   LABELS "sim")
+
+# The daemon's runtime in process against the simulated exoskeleton (lock-step ticks):
+# lifecycle, commands and every fault reaction checked on the CAN frames sent.
+if(TARGET exotune_runtime)
+  exotune_add_test(NAME exotune_test_device_runtime
+    SOURCES runtime_test.cpp scenario_test.cpp drivers_test.cpp
+    LIBS exotune_runtime
+    LABELS "sim")
+endif()
+
+# The daemon as a process: flags, statistics, SIGTERM, scenario errors, and a recorded
+# log replayed bit for bit by exotune-design (issue 8).
+if(TARGET exotune-controller AND TARGET exotune_runtime AND TARGET exotune-design)
+  exotune_add_test(NAME exotune_test_device_daemon
+    SOURCES daemon_test.cpp
+    LIBS nlohmann_json::nlohmann_json
+    LABELS "integration;sim")
+  target_compile_definitions(exotune_test_device_daemon PRIVATE
+    EXOTUNE_CONTROLLER_EXE="$<TARGET_FILE:exotune-controller>"
+    EXOTUNE_DESIGN_EXE="$<TARGET_FILE:exotune-design>")
+  add_dependencies(exotune_test_device_daemon exotune-controller exotune-design)
+endif()

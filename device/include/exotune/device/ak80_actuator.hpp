@@ -126,8 +126,11 @@ class Ak80Bus {
   // The last frame sent to motor i (for tests and telemetry).
   const CanFrame& last_sent(std::size_t i) const { return motors_[i].last_sent; }
   const Ak80BusCounters& counters() const { return counters_; }
-  // The last non-ok bus status seen by Poll or a Send (kOk if none since Configure).
-  Status last_bus_status() const { return last_bus_status_; }
+  // What the bus said the last time it was read (Poll) and written (any Send): kOk, or
+  // kBusOff, kBusErrorPassive, kInterfaceDown, kIoError... Each is replaced by the next
+  // read or write, so a bus that came back reads kOk again.
+  Status poll_status() const { return poll_status_; }
+  Status send_status() const { return send_status_; }
   const ak80::FirmwareProfile& profile() const { return profile_; }
 
  private:
@@ -157,7 +160,8 @@ class Ak80Bus {
   std::array<Motor, kMaxMotors> motors_{};
   std::size_t count_ = 0;
   Ak80BusCounters counters_{};
-  Status last_bus_status_{};
+  Status poll_status_{};
+  Status send_status_{};
 };
 
 }  // namespace exotune::device

@@ -1,0 +1,383 @@
+// DeviceRuntime: the daemon's devices, state machine and one loop iteration, with the
+// small thread-safe API the link (app/link) drives (app/controller/README.md "In-process
+// API").
+//
+// One tick (STYLE.md R2), Tick(now_us):
+//   0. sim only: the simulated exoskeleton advances to now_us
+//   1. read the devices: CAN replies (never waiting), every IMU's bytes
+//   2. dt = now - previous tick (the tick's sample instant), clamped to
+//      [period/4, min(5 periods, 20 ms)]
+//   3. supervise: device conditions -> faults (runtime/faults.hpp), raised into the law
+//   4. apply what came in between ticks: e-stop (never queued), one pending command
+//      (parameters, LoA, start/stop, clear, participant, calibration), a cross-fade step
+//   5. Controller::Tick
+//   6. replace non-finite torques with 0 (and latch kNonFiniteOutput)
+//   7. write the motors: torque * mounting sign, only while the motors are active
+//   8. telemetry -> lock-free SPSC queue; recorded inputs -> their SPSC queue; status ->
+//      a triple buffer. Nothing here locks, allocates or blocks.
+//
+// States: kUnconfigured --Configure()--> kStarting (motors entering motor mode at zero
+// torque, waiting for every IMU) --> kReady (law ticking at LoA 0, zero torque) --Start-->
+// kAssisting --Stop--> kStopping (torque ramps to zero over stop_ramp_s) --> kReady.
+// Any latched fault --> kFault (the law ramps to zero over safety.fault_ramp; actuator
+// faults then exit motor mode) --ClearFault--> kReady (or kStarting to re-activate).
+// RequestShutdown (SIGINT/SIGTERM) --> ramp to zero --> kShuttingDown (zero torque, exit
+// motor mode) --> kStopped.
+//
+// Thread safety: Configure/Tick on the loop thread (Configure before it starts). The API
+// methods may be called from any thread: EStop/FreezeRamp/RequestShutdown are wait-free
+// flags effective at the next tick; the others are applied at a tick boundary and wait
+// for the loop's verdict (up to `timeout`), one at a time.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <exotune/controller/controller.hpp>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "exotune/device/ak80_actuator.hpp"
+#include "exotune/device/imu_driver.hpp"
+#include "runtime/spsc_queue.hpp"
+
+namespace exotune::runtime {
+
+using controller::Fault;
+using controller::ParamSet;
+
+enum class RunState : std::uint8_t {
+  kUnconfigured = 0,
+  kStarting = 1,  // activating the motors, waiting for the IMUs
+  kReady = 2,     // motors in motor mode at zero torque; the law ticks at LoA 0
+  kAssisting = 3,
+  kStopping = 4,  // Stop(): ramping to zero, then kReady
+  kFault = 5,     // a latched fault; ClearFault() needed
+  kShuttingDown = 6,
+  kStopped = 7,  // motors out of motor mode; the loop may end
+};
+std::string_view ToString(RunState s);
+
+// IMU indices.
+inline constexpr int kImuLeft = 0, kImuRight = 1, kImuTorso = 2;
+
+// Why a command was answered as it was (stable numbers).
+enum class Reason : std::uint16_t {
+  kOk = 0,
+  kNotReady = 1,      // the device is starting, shutting down or stopped
+  kFaultLatched = 2,  // clear the fault first
+  kRefusedWhileAssisting = 3,
+  kStaleVersion = 4,   // SetParams based on another version than the current one
+  kInvalidParams = 5,  // out of bounds or inconsistent (text names the parameter)
+  kNotLive = 6,        // a parameter that may not change while assisting differs
+  kNonFinite = 7,
+  kBadBodyMass = 8,
+  kBadParticipantCode = 9,
+  kCauseActive = 10,  // ClearFault: the fault's cause is still there (text says)
+  kTimeout = 11,      // the loop did not take the command in time: NOT applied
+  kBadArgument = 12,
+};
+std::string_view ToString(Reason r);
+
+struct CommandResult {
+  bool accepted = false;
+  Reason reason = Reason::kOk;
+  std::string_view text;  // static storage
+  bool clamped = false;   // SetLoa: target or rate clamped (see the values)
+  double loa_target = 0.0, loa_rate_per_s = 0.0;
+  std::uint64_t params_version = 0;
+  std::uint64_t t_us = 0;  // tick that applied it
+};
+
+struct RuntimeConfig {
+  double rate_hz = 250.0;
+  const device::ak80::FirmwareProfile* profile = nullptr;  // nullptr: the default profile
+  std::array<int, 2> motor_ids = {1, 2};
+  // Law torque (flexion positive) -> motor torque. Mirrored mounting: left +1, right -1.
+  std::array<double, 2> motor_sign = {1.0, -1.0};
+  ParamSet params = ParamSet::Defaults();
+  std::uint64_t params_version = 1;
+  double body_mass_kg = 70.0;
+  std::string participant_code = "unset";
+  double loa_max = 1.0;  // the device's ceiling on the level of assistance
+  // Start assisting as soon as ready, asking for this level once at the fastest ramp the
+  // profile allows (RequestLoa(loa, output.loa_rate_max)): what a replay of a recorded log
+  // does (app/design/REPLAY.md).
+  bool autostart = false;
+  double autostart_loa = 0.0;
+  double stop_ramp_s = 0.5;         // Stop()/shutdown: torque ramps to 0 over this
+  double reply_timeout_s = 0.020;   // reply age beyond which kActuatorReplyLost latches
+  double over_temp_C = 75.0;        // reply temperature limit (kActuatorOverTemp)
+  double over_temp_clear_K = 10.0;  // ClearFault needs this far below the limit
+  double overrun_fault_s = 0.020;   // a tick this late latches kTickOverrun
+  double start_timeout_s = 2.0;     // kStarting longer than this latches a fault
+  double calibration_s = 3.0;       // default quiet-standing calibration time
+  // IMU mounting (sign) and calibrated offsets [rad]: left, right, torso.
+  std::array<device::ImuMounting, 3> mounting = {
+      device::ImuMounting{1.0, 0.0}, device::ImuMounting{1.0, 0.0}, device::ImuMounting{-1.0, 0.0}};
+  std::array<double, 3> calibration_reference_rad = {0.0, 0.0, 0.0};
+  // The GX5 streams (decimations for the real device's base rates); per-command timeout.
+  device::Gx5StreamConfig gx5{};
+  std::chrono::milliseconds imu_command_timeout{200};
+  device::Ak80BusOptions bus{};
+};
+
+// The hook the simulated exoskeleton plugs into (nullptr on hardware).
+class SimHook {
+ public:
+  virtual ~SimHook() = default;
+  virtual void Advance(std::uint64_t now_us) = 0;
+};
+
+// What the runtime drives; not owned, must outlive it.
+struct DeviceSet {
+  device::CanBus* can = nullptr;
+  std::array<device::SerialPort*, 3> imu{};  // left thigh, right thigh, torso
+  SimHook* sim = nullptr;
+};
+
+// Timing of this tick, from the loop (RtLoop) or a test.
+struct TickTiming {
+  std::int64_t late_us = 0;  // wake-up minus deadline
+};
+
+// One tick's telemetry (trivially copyable: crosses the lock-free queue).
+struct TelemetryRecord {
+  std::uint64_t seq = 0;
+  std::uint64_t t_us = 0;
+  RunState state = RunState::kUnconfigured;
+  double dt_s = 0.0;
+  controller::ControllerInput input{};
+  controller::ControllerOutput output{};
+  bool law_ran = false;                        // output is this tick's (else zero/held)
+  std::array<double, 2> torque_sent_Nm{};      // law frame (flexion positive), after guards
+  std::array<double, 2> torque_measured_Nm{};  // motor replies, law frame
+  std::array<double, 2> motor_vel_rad_s{};     // law frame
+  std::array<double, 2> motor_temp_C{};
+  std::array<std::uint8_t, 2> motor_error{};
+  bool ramp_frozen = false;
+  bool estop = false;
+};
+using TelemetryQueue = SpscQueue<TelemetryRecord, 1024>;  // about 4 s at 250 Hz
+
+// The law's inputs of one tick, for --record-inputs (formatted off the loop thread).
+struct RecordRow {
+  controller::ControllerInput input{};
+  double dt_s = 0.0;
+  std::array<double, 2> tau_cmd_Nm{};
+};
+using RecordQueue = SpscQueue<RecordRow, 8192>;  // about 33 s at 250 Hz
+
+struct MotorStatus {
+  device::LifecycleState state = device::LifecycleState::kUnconfigured;
+  device::MotorError error = device::MotorError::kNone;
+  double temperature_C = 0.0;
+  std::uint8_t error_code = 0;
+  double reply_age_ms = 0.0;
+  std::uint64_t replies = 0;
+};
+
+struct ImuStatus {
+  bool streaming = false;  // a sample within safety.stale_timeout
+  bool orientation_ok = false;
+  bool stuck = false;
+  bool port_lost = false;
+  double age_ms = 0.0;  // since the last sample
+  std::uint64_t samples = 0, rejected = 0;
+  double offset_rad = 0.0;  // calibrated mounting offset in use
+};
+
+enum class CalibrationState : std::uint8_t { kNone, kRunning, kDone, kRefused };
+
+// A snapshot of everything the console shows (trivially copyable).
+struct RuntimeStatus {
+  std::uint64_t t_us = 0, ticks = 0;
+  RunState state = RunState::kUnconfigured;
+  Fault fault = Fault::kNone;  // latched (kNone: healthy)
+  Fault limit = Fault::kNone;
+  Fault first_cause = Fault::kNone;              // the first fault raised since the last clear
+  std::array<std::uint16_t, 8> recent_faults{};  // faults raised, newest first
+  std::uint32_t faults_raised = 0;
+  bool console_lost = false, ramp_frozen = false;
+  double loa = 0.0, loa_target = 0.0, loa_rate_per_s = 0.0;
+  std::uint64_t params_version = 0;
+  bool crossfading = false;
+  std::array<char, 33> participant_code{};
+  double body_mass_kg = 0.0;
+  std::array<MotorStatus, 2> motor{};
+  std::array<ImuStatus, 3> imu{};
+  CalibrationState calibration = CalibrationState::kNone;
+  std::string_view calibration_text;  // static storage
+  std::uint64_t overruns = 0;
+  double max_late_us = 0.0;
+  std::uint64_t telemetry_dropped = 0, record_dropped = 0;
+  std::uint64_t torque_clamped = 0;  // commands beyond the MIT torque field (±18 N·m)
+  // Recorded rows a replay reproduces bit for bit: those before the first event the log
+  // does not carry (a command that changed the law, a fault raised from outside the law,
+  // a stop). All rows are recorded; rows after this one show what happened but a replay
+  // of them diverges (app/design/REPLAY.md "Recording").
+  std::uint64_t rows_recorded = 0, replayable_rows = 0;
+};
+
+class DeviceRuntime {
+ public:
+  DeviceRuntime(const RuntimeConfig& config, DeviceSet devices);
+  ~DeviceRuntime();
+  DeviceRuntime(const DeviceRuntime&) = delete;
+  DeviceRuntime& operator=(const DeviceRuntime&) = delete;
+
+  // Setup (throws std::runtime_error naming the device): the GX5 start-up sequence on
+  // every IMU, then the CAN bus read-only. After this the state is kStarting.
+  void Configure();
+
+  // One loop iteration at host time now_us. @note real-time safe.
+  void Tick(std::uint64_t now_us, const TickTiming& timing = {}) noexcept;
+  bool finished() const { return state_ == RunState::kStopped; }
+
+  // --- API (any thread) -------------------------------------------------------------
+  using Timeout = std::chrono::milliseconds;
+  static constexpr Timeout kDefaultTimeout{250};
+  CommandResult Start(Timeout timeout = kDefaultTimeout);
+  CommandResult Stop(Timeout timeout = kDefaultTimeout);
+  CommandResult ClearFault(Timeout timeout = kDefaultTimeout);
+  // A whole set, based on the version the caller saw. While assisting only `live`
+  // parameters may differ; they cross-fade over kCrossfade_s.
+  CommandResult SetParams(const ParamSet& params, std::uint64_t based_on_version,
+                          Timeout timeout = kDefaultTimeout);
+  // Target in [0, 1] (clamped to loa_max), rate > 0 (clamped to output.loa_rate_max).
+  // While ready the target is kept for Start; while assisting it is asked for at once.
+  CommandResult SetLoa(double target, double rate_per_s, Timeout timeout = kDefaultTimeout);
+  // Refused while assisting or stopping. code: 1-32 of [A-Za-z0-9._-].
+  CommandResult SetParticipant(std::string_view code, double mass_kg,
+                               Timeout timeout = kDefaultTimeout);
+  // Quiet-standing calibration over duration_s (0: config default); refused while
+  // assisting. The result comes in the status (calibration, imu[].offset_rad).
+  CommandResult Calibrate(double duration_s = 0.0, Timeout timeout = kDefaultTimeout);
+  // Offsets stored with the participant [rad] (left, right, torso); refused while assisting.
+  CommandResult SetCalibration(const std::array<double, 3>& offsets_rad,
+                               Timeout timeout = kDefaultTimeout);
+  // Wait-free, never queued behind other commands; effective at the next tick.
+  void EStop() noexcept;
+  // Lost console (true): hold the level, freeze any ramp in progress; false: resume.
+  void FreezeRamp(bool frozen) noexcept;
+  // SIGINT/SIGTERM: ramp to zero, exit motor mode, then finished().
+  void RequestShutdown() noexcept;
+
+  RuntimeStatus status() const;
+  const ParamSet& params_unsafe() const { return params_target_; }  // loop thread only
+  TelemetryQueue& telemetry() { return *telemetry_; }
+  // --record-inputs: rows go to this queue (set before the loop starts).
+  void SetRecordQueue(RecordQueue* q) { record_ = q; }
+  const RuntimeConfig& config() const { return cfg_; }
+
+  // Non-blocking form of the commands, for a single-threaded test driving Tick() itself:
+  // Post() places the command (false if one is pending), the next Tick applies it, and
+  // TakeResult() returns the verdict once.
+  struct Command;
+  bool Post(const Command& c);
+  std::optional<CommandResult> TakeResult();
+
+  static constexpr double kCrossfade_s = 0.5;
+
+  struct Command {
+    enum class Kind : std::uint8_t {
+      kStart,
+      kStop,
+      kClearFault,
+      kSetParams,
+      kSetLoa,
+      kSetParticipant,
+      kCalibrate,
+      kSetCalibration,
+    };
+    Kind kind = Kind::kStop;
+    ParamSet params{};
+    std::uint64_t based_on_version = 0;
+    double a = 0.0, b = 0.0;  // loa target/rate, mass, calibration duration
+    std::array<double, 3> offsets{};
+    std::array<char, 33> code{};
+  };
+
+ private:
+  CommandResult Run(const Command& c, Timeout timeout);
+  CommandResult Apply(const Command& c, std::uint64_t now_us) noexcept;
+  void Supervise(std::uint64_t now_us, const TickTiming& timing) noexcept;
+  // Latches f in the law (into_law) and in the runtime's fault list.
+  void Raise(Fault f, bool into_law = true) noexcept;
+  void BreakReplay() noexcept;
+  bool CauseActive(std::string_view* why, std::uint64_t now_us) const noexcept;
+  void BuildInput(std::uint64_t now_us, const std::array<int, 3>& fresh,
+                  controller::ControllerInput* in) noexcept;
+  void StepCrossfade(double dt_s) noexcept;
+  void StepCalibration(const std::array<int, 3>& fresh) noexcept;
+  void PublishStatus(std::uint64_t now_us) noexcept;
+
+  RuntimeConfig cfg_;
+  DeviceSet dev_;
+  const device::ak80::FirmwareProfile& profile_;
+  device::Ak80Bus bus_;
+  std::array<std::unique_ptr<device::Gx5Imu>, 3> imus_;
+  controller::Controller law_;
+  double period_s_;
+
+  // Loop-thread state.
+  RunState state_ = RunState::kUnconfigured;
+  std::uint64_t tick_ = 0;
+  std::uint64_t last_now_us_ = 0;
+  std::uint64_t state_since_us_ = 0;
+  std::array<std::uint64_t, 3> last_imu_seq_{};
+  std::array<std::uint64_t, 3> last_sample_us_{};
+  std::array<double, 3> imu_reject_bucket_{};
+  std::array<std::uint64_t, 3> imu_rejected_seen_{};
+  double corrupt_bucket_ = 0.0;
+  std::uint64_t corrupt_seen_ = 0, unknown_seen_ = 0;
+  double stop_gain_ = 1.0;
+  bool shutdown_ramp_ = false;
+  bool motors_exited_ = false;
+  bool law_started_ = false;  // the law has ticked (all IMUs were there at least once)
+  bool autostarted_ = false;
+  bool replay_broken_ = false;
+  bool frozen_prev_ = false;
+  std::uint64_t rows_recorded_ = 0, replayable_rows_ = 0;
+  Fault first_cause_ = Fault::kNone;
+  std::array<std::uint16_t, 8> recent_faults_{};
+  std::uint32_t faults_raised_ = 0;
+  std::uint32_t raised_mask_[4] = {0, 0, 0, 0};  // faults raised since the last clear
+  double pending_loa_ = 0.0, pending_rate_ = 0.0;
+  double loa_rate_ = 0.0;
+  ParamSet params_target_;
+  std::uint64_t params_version_;
+  ParamSet fade_from_{}, fade_now_{};
+  double fade_t_s_ = 0.0;
+  bool fading_ = false;
+  std::array<char, 33> participant_{};
+  std::array<device::StandingCalibrator, 3> calib_{};
+  double calib_left_s_ = 0.0;
+  CalibrationState calib_state_ = CalibrationState::kNone;
+  std::string_view calib_text_;
+  std::uint64_t overruns_ = 0;
+  double max_late_us_ = 0.0;
+  std::uint64_t torque_clamped_ = 0;
+  std::uint32_t estops_taken_ = 0;
+  controller::ControllerOutput last_out_{};
+
+  // Cross-thread.
+  std::atomic<std::uint32_t> estops_{0};
+  std::atomic<bool> frozen_{false};
+  std::atomic<bool> shutdown_{false};
+  std::mutex api_mu_;  // serialises API callers; the loop never takes it
+  enum : std::uint32_t { kEmpty = 0, kPending = 1, kClaimed = 2, kDone = 3 };
+  std::atomic<std::uint32_t> slot_state_{kEmpty};
+  Command slot_{};
+  CommandResult result_{};
+  std::unique_ptr<TelemetryQueue> telemetry_;
+  RecordQueue* record_ = nullptr;
+  mutable std::mutex status_mu_;  // readers only
+  mutable LatestValue<RuntimeStatus> status_;
+};
+
+}  // namespace exotune::runtime

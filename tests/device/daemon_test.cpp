@@ -1,0 +1,182 @@
+// The real exotune-controller daemon in --sim mode, as a process: its flags, the
+// statistics file, SIGTERM (ramp, exit motor mode, exit 0), bad scenario files, and a
+// log recorded with --record-inputs replayed by exotune-design bit for bit.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include "subprocess.hpp"
+
+namespace {
+
+const std::string kExe = EXOTUNE_CONTROLLER_EXE;
+const std::string kDesign = EXOTUNE_DESIGN_EXE;
+
+std::string TempDir() {
+  char tmpl[] = "/tmp/exotune-daemon-test.XXXXXX";
+  const char* d = mkdtemp(tmpl);
+  return d ? d : "/tmp";
+}
+
+void Write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+
+nlohmann::json ReadJson(const std::string& path) {
+  std::ifstream in(path);
+  nlohmann::json j;
+  in >> j;
+  return j;
+}
+
+TEST(Daemon, SimRunForADurationExitsZeroAndWritesStatistics) {
+  const std::string dir = TempDir();
+  const auto r = exotune::test::Run({kExe, "--sim", "--duration", "2", "--stats-json",
+                                     dir + "/stats.json", "--start", "--loa", "0.2"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = ReadJson(dir + "/stats.json");
+  EXPECT_EQ(j["rate_hz"], 250.0);
+  EXPECT_GT(j["ticks"].get<int>(), 450);
+  for (const char* k : {"p50", "p99", "max"}) {
+    EXPECT_TRUE(j["jitter_us"].contains(k));
+    EXPECT_TRUE(j["compute_us"].contains(k));
+  }
+  EXPECT_TRUE(j.contains("overruns"));
+  EXPECT_EQ(j["final_state"], "stopped");
+  EXPECT_EQ(j["fault"], 0);
+  EXPECT_TRUE(j["motors_exited"].get<bool>());
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Daemon, SigtermRampsDownLeavesMotorModeAndExitsZero) {
+  const std::string dir = TempDir();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int devnull = open("/dev/null", O_WRONLY);
+    dup2(devnull, 2);
+    execl(kExe.c_str(), kExe.c_str(), "--sim", "--start", "--loa", "0.3", "--stats-json",
+          (dir + "/stats.json").c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::seconds(3));
+  const auto t0 = std::chrono::steady_clock::now();
+  kill(pid, SIGTERM);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(WIFEXITED(st));
+  EXPECT_EQ(WEXITSTATUS(st), 0);
+  EXPECT_LT(took, 2.0) << "ramp (0.5 s) and motor-mode exit are bounded";
+  const auto j = ReadJson(dir + "/stats.json");
+  EXPECT_EQ(j["final_state"], "stopped");
+  EXPECT_TRUE(j["motors_exited"].get<bool>());
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Daemon, ScenarioErrorsNameTheLineAndExitTwo) {
+  const std::string dir = TempDir();
+  Write(dir + "/bad.txt", "stand 2\nwalk sideways 10\n");
+  auto r = exotune::test::Run({kExe, "--sim", "--scenario", dir + "/bad.txt", "--duration", "1"});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("bad.txt:2"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("sideways"), std::string::npos) << r.err;
+  Write(dir + "/bad2.txt", "stand 2\nat 1 imu_dropout elbow 0.5\n");
+  r = exotune::test::Run({kExe, "--sim", "--scenario", dir + "/bad2.txt", "--duration", "1"});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("bad2.txt:2"), std::string::npos) << r.err;
+  r = exotune::test::Run({kExe, "--sim", "--scenario", dir + "/missing.txt"});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("missing.txt"), std::string::npos) << r.err;
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Daemon, BadUsageExitsTwo) {
+  EXPECT_EQ(exotune::test::Run({kExe, "--sim", "--can", "can0"}).status, 2);
+  EXPECT_EQ(exotune::test::Run({kExe, "--can", "can0"}).status, 2);
+  EXPECT_EQ(exotune::test::Run({kExe, "--sim", "--rate", "5000"}).status, 2);
+  EXPECT_EQ(exotune::test::Run({kExe, "--sim", "--profile", "nope"}).status, 2);
+}
+
+TEST(Daemon, ScheduledFaultLatchesAndIsReported) {
+  const std::string dir = TempDir();
+  Write(dir + "/sc.txt", "stand 1\nwalk natural 10\nat 3 can_reply_loss right 0.5\n");
+  const auto r =
+      exotune::test::Run({kExe, "--sim", "--scenario", dir + "/sc.txt", "--start", "--loa", "0.3",
+                          "--duration", "4", "--stats-json", dir + "/stats.json"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = ReadJson(dir + "/stats.json");
+  EXPECT_EQ(j["fault"], 41) << j.dump();
+  EXPECT_EQ(j["first_cause"], 41);
+  std::filesystem::remove_all(dir);
+}
+
+// Issue 8: a replay of a log the daemon recorded reproduces its commanded torques.
+TEST(Daemon, RecordedInputsReplayBitForBit) {
+  const std::string dir = TempDir();
+  Write(dir + "/sc.txt",
+        "seed 3\nstand 1\nwalk natural 4\nstairs up 3\nstand 1\nat 2.5 imu_dropout left 0.012\n");
+  const auto r = exotune::test::Run({kExe, "--sim", "--scenario", dir + "/sc.txt", "--start",
+                                     "--loa", "0.5", "--duration", "9", "--record-inputs",
+                                     dir + "/log.csv", "--stats-json", dir + "/stats.json"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = ReadJson(dir + "/stats.json");
+  const auto rows = j["rows_recorded"].get<std::size_t>();
+  const auto replayable = j["replayable_rows"].get<std::size_t>();
+  EXPECT_GT(rows, 2000u);
+  EXPECT_GT(replayable, rows - 200) << "only the shutdown ramp is not replayable";
+  // The replayable prefix: comments, header, rows. exotune-design replay refuses a log
+  // whose time step varies by more than 100 % (--rate-tolerance <= 1); on a loaded
+  // machine (or a VM losing its CPU) the loop may stall a tick or two, which the log
+  // records faithfully. So the prefix ends before the first such step, and must still
+  // hold at least 3 s of ticks.
+  std::ifstream in(dir + "/log.csv");
+  double prev_t = -1.0;
+  std::ofstream out(dir + "/prefix.csv");
+  std::string line;
+  std::size_t data = 0;
+  bool header = false;
+  double max_tau = 0.0;
+  int invalid_left = 0;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    if (line[0] == '#' || !header) {
+      header = header || line[0] != '#';
+      out << line << "\n";
+      continue;
+    }
+    const double t = std::stod(line.substr(0, line.find(',')));
+    if (prev_t >= 0.0 && t - prev_t > 0.0079) break;
+    prev_t = t;
+    if (data++ >= replayable) break;
+    out << line << "\n";
+    // tau_cmd_l_Nm is the 13th column, thigh_l_valid the 9th.
+    std::stringstream ss(line);
+    std::string f;
+    for (int c = 0; std::getline(ss, f, ','); ++c) {
+      if (c == 12) max_tau = std::max(max_tau, std::abs(std::stod(f)));
+      if (c == 8 && f == "0") ++invalid_left;
+    }
+  }
+  out.close();
+  if (data < 750) GTEST_SKIP() << "the loop stalled " << data << " ticks in: no 3 s prefix";
+  EXPECT_GT(max_tau, 2.0) << "the log has real assistance in it";
+  EXPECT_GE(invalid_left, 2) << "the dropout is in the log";
+  const auto rep = exotune::test::Run({kDesign, "replay", "--input", dir + "/prefix.csv", "--out",
+                                       dir + "/out.csv", "--loa", "0.5", "--mass", "70",
+                                       // The loop's real jitter: steps up to 2 periods
+                                       // (the law uses the recorded dt_s anyway).
+                                       "--rate-tolerance", "1", "--check-recorded"});
+  EXPECT_EQ(rep.status, 0) << rep.err;
+  EXPECT_NE(rep.err.find("reproduced"), std::string::npos) << rep.err;
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace

@@ -1,0 +1,187 @@
+// The device drivers the loop uses: the AK80-9 lifecycle on one bus and the GX5's
+// sample assembly and geometry.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "exotune/device/ak80_actuator.hpp"
+#include "exotune/device/imu_driver.hpp"
+#include "exotune/device/sim/sim_ak80.hpp"
+#include "exotune/device/sim/sim_imu_port.hpp"
+#include "exotune/device/sim/virtual_can_bus.hpp"
+
+namespace exotune::device {
+namespace {
+
+namespace ak = ak80;
+constexpr std::uint64_t kTick_us = 4000;
+
+struct BusRig {
+  sim::VirtualCanBus vbus;
+  sim::VirtualCanBus::Endpoint* host = vbus.Connect();
+  sim::SimAk80 m1{vbus.Connect(), ak::DefaultProfile(), [] {
+                    sim::SimAk80Config c;
+                    c.motor_id = 1;
+                    return c;
+                  }()};
+  sim::SimAk80 m2{vbus.Connect(), ak::DefaultProfile(), [] {
+                    sim::SimAk80Config c;
+                    c.motor_id = 2;
+                    return c;
+                  }()};
+  Ak80Bus bus{host, ak::DefaultProfile(), {1, 2}};
+  std::uint64_t now = 1'000'000;
+  void Tick() {
+    m1.Step(kTick_us * 1e-6);
+    m2.Step(kTick_us * 1e-6);
+    now += kTick_us;
+    bus.Poll(now);
+  }
+};
+
+TEST(Ak80Bus, ConfigureSendsNothingAndActivationNeedsReplies) {
+  BusRig r;
+  r.bus.Configure();
+  EXPECT_EQ(r.m1.commands_received(), 0u);
+  EXPECT_FALSE(r.m1.motor_mode());
+  EXPECT_EQ(r.bus.state(0), LifecycleState::kInactive);
+  EXPECT_EQ(r.bus.SendTorque(0, 1.0, r.now).code, StatusCode::kInvalid) << "not active";
+  r.bus.BeginActivate(r.now);
+  for (int i = 0; i < 5; ++i) r.Tick();
+  EXPECT_TRUE(r.bus.all_active());
+  EXPECT_TRUE(r.m1.motor_mode());
+  EXPECT_NEAR(r.m1.commanded_torque_Nm(), 0.0, 0.005);  // katz zero: half an LSB
+  ASSERT_TRUE(r.bus.SendTorque(1, -3.0, r.now).ok());
+  r.Tick();
+  EXPECT_NEAR(r.m2.commanded_torque_Nm(), -3.0, 0.01);
+  EXPECT_LT(r.bus.reply_age_us(1, r.now), 2 * kTick_us);
+  r.bus.BeginDeactivate(r.now);
+  for (int i = 0; i < 5; ++i) r.Tick();
+  EXPECT_TRUE(r.bus.all_inactive());
+  EXPECT_FALSE(r.m2.motor_mode());
+}
+
+TEST(Ak80Bus, SilentMotorEndsInErrorAfterRetries) {
+  BusRig r;
+  r.m1.mute = true;
+  r.bus.Configure();
+  r.bus.BeginActivate(r.now);
+  for (int i = 0; i < 60; ++i) r.Tick();
+  EXPECT_EQ(r.bus.state(0), LifecycleState::kError);
+  EXPECT_EQ(r.bus.error(0), MotorError::kNoReply);
+  EXPECT_EQ(r.bus.state(1), LifecycleState::kActive);
+}
+
+TEST(Ak80Bus, ReplyAgeGrowsWhenRepliesStopAndStrangersAreCounted) {
+  BusRig r;
+  r.bus.Configure();
+  r.bus.BeginActivate(r.now);
+  for (int i = 0; i < 5; ++i) r.Tick();
+  r.m1.mute = true;
+  for (int i = 0; i < 10; ++i) {
+    r.bus.SendTorque(0, 0.0, r.now);
+    r.Tick();
+  }
+  EXPECT_GE(r.bus.reply_age_us(0, r.now), 9 * kTick_us);
+  EXPECT_GE(r.bus.unanswered(0), 9u);
+  // A reply from motor 9 and a 3-byte frame.
+  auto* other = r.vbus.Connect();
+  ak::MitReply rep;
+  rep.motor_id = 9;
+  other->Send(*ak::EncodeReply(ak::DefaultProfile(), rep, 0), Deadline::Now());
+  CanFrame junk;
+  junk.id = 0;
+  junk.dlc = 3;
+  other->Send(junk, Deadline::Now());
+  r.Tick();
+  EXPECT_EQ(r.bus.counters().unknown_motor, 1u);
+  EXPECT_EQ(r.bus.counters().corrupt, 1u);
+}
+
+TEST(Gx5Imu, AssemblesSamplesFromSensorAndFilterPackets) {
+  sim::SimImuPort port;
+  Gx5Imu imu(&port, "test");
+  std::string step;
+  ASSERT_TRUE(imu.Configure({}, std::chrono::milliseconds(50), &step).ok()) << step;
+  sim::ImuTruth t;
+  t.t_s = 1.0;
+  t.pitch_rad = 0.3;
+  t.accel_mps2 = {1.0, 0.0, -9.0};
+  port.Stream(t);
+  t.t_s = 1.004;
+  port.Stream(t);
+  EXPECT_EQ(imu.Poll(1), 2);
+  EXPECT_NEAR(imu.latest().pitch_rad, 0.3, 1e-6);
+  EXPECT_NEAR(imu.latest().accel_mps2[0], 1.0, 1e-5);
+  EXPECT_TRUE(imu.latest().orientation_ok());
+  port.Stream(t, /*corrupt=*/true);
+  EXPECT_EQ(imu.Poll(2), 0);
+  port.SetLost(true);
+  imu.Poll(3);
+  EXPECT_TRUE(imu.port_lost());
+}
+
+TEST(Gx5Imu, StuckAfterRepeatedIdenticalReadings) {
+  sim::SimImuPort port;
+  ImuDriverOptions o;
+  o.stuck_samples = 10;
+  Gx5Imu imu(&port, "test", o);
+  std::string step;
+  ASSERT_TRUE(imu.Configure({}, std::chrono::milliseconds(50), &step).ok());
+  sim::ImuTruth t;
+  for (int i = 0; i < 12; ++i) {
+    t.t_s = 0.004 * i;
+    port.Stream(t);
+    imu.Poll(std::uint64_t(i));
+  }
+  EXPECT_TRUE(imu.stuck());
+  t.pitch_rad = 0.01;
+  t.t_s = 1.0;
+  port.Stream(t);
+  imu.Poll(100);
+  EXPECT_FALSE(imu.stuck());
+}
+
+TEST(ImuGeometry, SegmentAngleAndAccelerationsUndoTheMounting) {
+  // A thigh at 0.4 rad with the IMU tilted by 0.05 rad: the IMU pitch is 0.45, and its
+  // axes see the thigh-frame specific force rotated by 0.05.
+  const double th = 0.4, d = 0.05, g = 9.80665;
+  const double fx = g * std::sin(th) + 2.0, fz = -g * std::cos(th);
+  ImuSample s;
+  s.pitch_rad = th + d;
+  s.accel_mps2 = {std::cos(d) * fx - std::sin(d) * fz, 0.0, std::sin(d) * fx + std::cos(d) * fz};
+  const ImuMounting m{1.0, d};
+  EXPECT_NEAR(SegmentAngle(s, m), th, 1e-12);
+  EXPECT_NEAR(NormalSpecificForce(s, m), fx, 1e-9);
+  // Vertical specific force at rest, any pitch: g.
+  ImuSample r;
+  r.pitch_rad = -0.3;
+  r.accel_mps2 = {g * std::sin(-0.3), 0.0, -g * std::cos(-0.3)};
+  EXPECT_NEAR(VerticalSpecificForce(r), g, 1e-9);
+  // The torso: pitch = -(lean) + error.
+  ImuSample t;
+  t.pitch_rad = -0.2 + 0.06;
+  EXPECT_NEAR(SegmentAngle(t, ImuMounting{-1.0, -0.06}), 0.2, 1e-12);
+}
+
+TEST(StandingCalibrator, AveragesStillStandingAndRefusesMotion) {
+  StandingCalibrator c;
+  ImuSample s;
+  s.euler_valid = true;
+  s.filter_state = 2;
+  for (int i = 0; i < 200; ++i) {
+    s.pitch_rad = 0.05 + 0.001 * std::sin(i * 0.1);
+    c.Add(s, 1.0);
+  }
+  double off = 0;
+  const char* why = nullptr;
+  ASSERT_TRUE(c.Result(0.0, &off, &why));
+  EXPECT_NEAR(off, 0.05, 0.001);
+  s.gyro_rad_s = {0.0, 1.0, 0.0};
+  c.Add(s, 1.0);
+  EXPECT_FALSE(c.Result(0.0, &off, &why));
+  EXPECT_NE(std::string(why).find("moved"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace exotune::device
