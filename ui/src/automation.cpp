@@ -3,6 +3,7 @@
 
 #include <cfloat>
 #include <charconv>
+#include <cmath>
 #include <exotune/ui/automation.hpp>
 #include <fstream>
 #include <sstream>
@@ -412,6 +413,20 @@ void ScriptRunner::BeforeFrame(ImGuiIO& io, const WidgetRegistry& registry,
           io.MousePos = ImVec2(target_x_, target_y_);
           step_ = 1;
           return;
+        }
+        if (step_ == 1 || step_ == 2) {
+          // The layout may have moved since the widget was found (a list grew): aim
+          // again, and start the click over if it moved.
+          std::string err;
+          const WidgetRecord* r = registry.Find(c.a, &err);
+          const float x = r ? 0.5f * (r->x0 + r->x1) : -1.0f;
+          const float y = r ? 0.5f * (r->y0 + r->y1) : -1.0f;
+          if (!r || r->clipped || std::fabs(x - target_x_) > 0.5f ||
+              std::fabs(y - target_y_) > 0.5f) {
+            step_ = 0;
+            mouse_away();
+            return;
+          }
         }
         io.MousePos = ImVec2(target_x_, target_y_);
         if (step_ == 1) {  // button down (Ctrl held for a slider: text entry)

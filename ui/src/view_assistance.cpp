@@ -135,7 +135,7 @@ void DrawAssistancePanel(const ConsoleModel& m, ViewState& vs, UiIntents& out) {
                       connected && !faulted))
         out.Push(intent::StartAutoRamp{vs.auto_target_Nm, vs.ramp_rate_edit});
     } else {
-      if (Button("Cancel auto-ramp", ImGui::GetContentRegionAvail().x))
+      if (Button("Cancel##autoramp", ImGui::GetContentRegionAvail().x))
         out.Push(intent::CancelAutoRamp{});
     }
     if (!a.auto_status.empty()) {

@@ -49,10 +49,9 @@ std::string ParseParamEntry(ParamId id, const char* text, double* si) {
   while (!t.empty() && (t.back() == ' ' || t.back() == '\t')) t.remove_suffix(1);
   double shown = 0.0;
   const auto r = std::from_chars(t.data(), t.data() + t.size(), shown);
-  if (t.empty() || r.ec != std::errc() || r.ptr != t.data() + t.size()) {
-    // from_chars refuses "inf"/"nan" spelled oddly; both are refused either way.
+  if (r.ec == std::errc::result_out_of_range) return "refused: not a finite number";
+  if (t.empty() || r.ec != std::errc() || r.ptr != t.data() + t.size())
     return "refused: not a number";
-  }
   const double value = shown / s.display_scale;
   char b[96];
   switch (controller::ValidateParam(id, value)) {

@@ -107,19 +107,14 @@ void Row(const ConsoleModel& m, ViewState& vs, UiIntents& out, ParamId id, bool 
   };
   ImGui::TableSetColumnIndex(2);
   double shown = m.params.draft[id] * s.display_scale;
-  // The slider shows the bounds, in grey; the entry beside it shows the value.
-  char lo[24], hi[24], fmt[64];
-  FormatValue(lo, sizeof lo, s, s.min);
-  FormatValue(hi, sizeof hi, s, s.max);
-  std::snprintf(fmt, sizeof fmt, "%s \xE2\x80\xA6 %s", lo, hi);
+  // The slider shows where the value sits between the bounds; the entry beside it
+  // shows the number (two numbers side by side read as a contradiction).
   char label[80];
   std::snprintf(label, sizeof label, "##slider %.*s", static_cast<int>(s.name.size()),
                 s.name.data());
   ImGui::SetNextItemWidth(-1);
-  ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyleColorVec4(ImGuiCol_TextDisabled));
   const bool moved = SliderDouble(label, &shown, s.min * s.display_scale, s.max * s.display_scale,
-                                  fmt, ImGuiSliderFlags_NoInput);
-  ImGui::PopStyleColor();
+                                  " ", ImGuiSliderFlags_NoInput);
   if (moved) {
     // Round to the displayed precision so the draft holds what the clinician saw.
     const double q = std::pow(10.0, s.decimals);
@@ -141,8 +136,7 @@ void Row(const ConsoleModel& m, ViewState& vs, UiIntents& out, ParamId id, bool 
   }
   ImGui::SetNextItemWidth(-1);
   const bool done =
-      InputText(label, f.text.data(), f.text.size(), 0.0f,
-                ImGuiInputTextFlags_AutoSelectAll | ImGuiInputTextFlags_CharsScientific);
+      InputText(label, f.text.data(), f.text.size(), 0.0f, ImGuiInputTextFlags_AutoSelectAll);
   if (!f.error.empty()) ImGui::PopStyleColor(2);
   if (ImGui::IsItemActive()) vs.focused_param = static_cast<int>(i);
   if (done) {
@@ -157,14 +151,17 @@ void Row(const ConsoleModel& m, ViewState& vs, UiIntents& out, ParamId id, bool 
   ImGui::TextDisabled("%s", Unit(s).c_str());
 
   if (!f.error.empty()) {
+    // The refusal spans the row (the cell would clip it), with the value kept.
     ImGui::TableNextRow();
-    ImGui::TableSetColumnIndex(0);
     ImGui::TableSetBgColor(ImGuiTableBgTarget_RowBg0, color::Rgb(0xFDE2E0));
-    ColoredText(color::kFault, f.error);
-    ImGui::TableSetColumnIndex(1);
-    char kept[32];
+    ImGui::TableSetColumnIndex(0);
+    char kept[32], line[160];
     FormatValue(kept, sizeof kept, s, m.params.draft[id]);
-    ImGui::TextDisabled("kept %s", kept);
+    std::snprintf(line, sizeof line, "%s; kept %s", f.error.c_str(), kept);
+    const ImVec2 p = ImGui::GetCursorScreenPos();
+    ImGui::PushClipRect(ImVec2(p.x, p.y), ImVec2(p.x + ImGui::GetWindowWidth(), p.y + 40), false);
+    ColoredText(color::kFault, line);
+    ImGui::PopClipRect();
   }
   ImGui::PopID();
 }
