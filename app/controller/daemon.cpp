@@ -28,6 +28,9 @@
 #include "runtime/rt_loop.hpp"
 #include "runtime/sim_exo.hpp"
 #endif
+#ifdef EXOTUNE_HAVE_LINK
+#include "link/runtime_link.hpp"
+#endif
 
 namespace exotune::controller_cli {
 
@@ -146,6 +149,13 @@ int RunDaemon(int argc, char** argv) {
   app.add_flag("--commands", commands, "read commands from stdin (see README)");
   app.add_option("--status-every", status_every, "print a status line every S seconds");
   app.add_option("--cpu", cpu, "pin the loop thread to this CPU");
+  std::string device_id, pki;
+  unsigned domain = 0;
+#ifdef EXOTUNE_HAVE_LINK
+  app.add_option("--device-id", device_id, "serve the console link (DDS) as this device id");
+  app.add_option("--domain", domain, "DDS domain of the link (0-230)");
+  app.add_option("--pki", pki, "DDS Security files (app/link/make-dev-pki.sh layout, 'device')");
+#endif
   if (argc <= 1) {
     std::fputs(app.help().c_str(), stderr);
     return 2;
@@ -245,6 +255,29 @@ int RunDaemon(int argc, char** argv) {
   lo.rate_hz = rate_hz;
   lo.duration_s = duration_s;
   lo.cpu = cpu;
+#ifdef EXOTUNE_HAVE_LINK
+  // The link: commands through RuntimeLinkSink, telemetry and status through the bridge
+  // thread (which then is the telemetry queue's only consumer).
+  std::unique_ptr<RuntimeLinkSink> sink;
+  std::unique_ptr<link::LinkServer> server;
+  std::unique_ptr<TelemetryBridge> bridge;
+  if (!device_id.empty()) {
+    link::ServerOptions so;
+    so.link.domain_id = domain;
+    if (!pki.empty()) so.link.security = link::SecurityFiles::FromPkiDir(pki, "device");
+    so.device_id = device_id;
+    so.initial_params = cfg.params;
+    so.initial_params_version = cfg.params_version;
+    so.loa_max = cfg.loa_max;
+    sink = std::make_unique<RuntimeLinkSink>(&rt);
+    server = std::make_unique<link::LinkServer>(so, *sink);
+    bridge = std::make_unique<TelemetryBridge>(&rt, server.get());
+  }
+  const bool drain_here = !bridge;
+#else
+  (void)domain;
+  const bool drain_here = true;
+#endif
   RtLoop loop(&rt, lo);
   loop.Start();
   std::atomic<bool> quit{false};
@@ -256,7 +289,7 @@ int RunDaemon(int argc, char** argv) {
 
   auto last_status = std::chrono::steady_clock::now();
   bool signalled = false;
-  TelemetryRecord sink;
+  TelemetryRecord sink_rec;
   while (loop.running()) {
     timespec wait{0, 50'000'000};
     const int sig = sigtimedwait(&sigs, nullptr, &wait);
@@ -268,7 +301,7 @@ int RunDaemon(int argc, char** argv) {
       rt.RequestShutdown();
     }
     // Without a link the telemetry is drained here (the link's tx thread does it there).
-    while (rt.telemetry().TryPop(&sink)) {
+    while (drain_here && rt.telemetry().TryPop(&sink_rec)) {
     }
     if (status_every > 0 && std::chrono::steady_clock::now() - last_status >
                                 std::chrono::duration<double>(status_every)) {

@@ -240,7 +240,10 @@ TEST_P(FaultReaction, TorqueRampsToZeroFaultLatchedResumesOnlyAfterClear) {
       if (i >= zero_by) {
         EXPECT_LE(std::abs(tau), lsb) << "tick " << i - t0 << " side " << s;
       }
-      if (i > t0 && rig.frames[i].command[s] && rig.frames[i - 1].command[s]) {
+      if (fc.expected == Fault::kEstop) {
+        // E-stop: zero torque from the very next tick, no ramp (issue 5).
+        EXPECT_LE(std::abs(tau), lsb) << "tick " << i - t0;
+      } else if (i > t0 && rig.frames[i].command[s] && rig.frames[i - 1].command[s]) {
         EXPECT_LE(std::abs(tau - rig.frames[i - 1].torque_Nm[s]), max_step)
             << "a torque jump at tick " << i - t0;
       }

@@ -442,6 +442,7 @@ CommandResult DeviceRuntime::Apply(const Command& c, std::uint64_t now_us) noexc
       std::string_view why;
       if (CauseActive(&why, now_us)) return Refuse(Reason::kCauseActive, why);
       law_.ClearFault();
+      estop_zero_ = false;
       std::fill(std::begin(raised_mask_), std::end(raised_mask_), 0u);
       first_cause_ = Fault::kNone;
       corrupt_bucket_ = 0.0;
@@ -633,7 +634,10 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
   estops_taken_ = e;
   // The law latches an e-stop itself through in.estop (so a replay of the log does too);
   // only a law that does not tick yet needs it raised.
-  if (estop) Raise(Fault::kEstop, !(law_started_ && LawRunsIn(state_)));
+  if (estop) {
+    Raise(Fault::kEstop, !(law_started_ && LawRunsIn(state_)));
+    estop_zero_ = true;
+  }
   const bool frozen = frozen_.load(std::memory_order_acquire);
   if (frozen != frozen_prev_) BreakReplay();
   frozen_prev_ = frozen;
@@ -724,7 +728,7 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
       law_runs && (state_ == RunState::kAssisting || state_ == RunState::kStopping ||
                    state_ == RunState::kFault);
   for (double& t : tau) {
-    if (!torque_allowed) t = 0.0;
+    if (!torque_allowed || estop_zero_) t = 0.0;
     if (!std::isfinite(t)) {
       t = 0.0;
       Raise(Fault::kNonFiniteOutput);

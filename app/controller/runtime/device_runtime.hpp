@@ -260,7 +260,9 @@ class DeviceRuntime {
   // Offsets stored with the participant [rad] (left, right, torso); refused while assisting.
   CommandResult SetCalibration(const std::array<double, 3>& offsets_rad,
                                Timeout timeout = kDefaultTimeout);
-  // Wait-free, never queued behind other commands; effective at the next tick.
+  // Wait-free, never queued behind other commands. At the next tick the motors get 0 N·m
+  // (no ramp: issue 5, "e-stop to zero-torque frame"), kEstop latches, and zero torque
+  // is sent until ClearFault.
   void EStop() noexcept;
   // Lost console (true): hold the level, freeze any ramp in progress; false: resume.
   void FreezeRamp(bool frozen) noexcept;
@@ -341,6 +343,7 @@ class DeviceRuntime {
   bool law_started_ = false;  // the law has ticked (all IMUs were there at least once)
   bool autostarted_ = false;
   bool replay_broken_ = false;
+  bool estop_zero_ = false;  // an e-stop is latched: 0 N·m regardless of the law's ramp
   bool frozen_prev_ = false;
   std::uint64_t rows_recorded_ = 0, replayable_rows_ = 0;
   Fault first_cause_ = Fault::kNone;

@@ -1,0 +1,192 @@
+#include "link/runtime_link.hpp"
+
+#include <chrono>
+#include <cmath>
+
+namespace exotune::runtime {
+
+link::DeviceState ToLinkState(RunState s) {
+  switch (s) {
+    case RunState::kReady:
+      return link::DeviceState::kIdle;
+    case RunState::kAssisting:
+      return link::DeviceState::kAssisting;
+    case RunState::kStopping:
+    case RunState::kShuttingDown:
+      return link::DeviceState::kStopping;
+    case RunState::kFault:
+      return link::DeviceState::kFaulted;
+    case RunState::kUnconfigured:
+    case RunState::kStarting:
+    case RunState::kStopped:
+      return link::DeviceState::kInit;
+  }
+  return link::DeviceState::kInit;
+}
+
+link::Reason ToLinkReason(Reason r) {
+  switch (r) {
+    case Reason::kOk:
+      return link::Reason::kOk;
+    case Reason::kNotReady:
+      return link::Reason::kNotReady;
+    case Reason::kFaultLatched:
+      return link::Reason::kFaultLatched;
+    case Reason::kRefusedWhileAssisting:
+    case Reason::kNotLive:
+      return link::Reason::kRefusedWhileAssisting;
+    case Reason::kStaleVersion:
+      return link::Reason::kStaleVersion;
+    case Reason::kNonFinite:
+      return link::Reason::kNonFinite;
+    case Reason::kBadBodyMass:
+      return link::Reason::kBadBodyMass;
+    case Reason::kBadParticipantCode:
+      return link::Reason::kBadParticipantCode;
+    case Reason::kTimeout:
+      return link::Reason::kLoopTimeout;
+    case Reason::kInvalidParams:
+    case Reason::kCauseActive:
+    case Reason::kBadArgument:
+      return link::Reason::kLoopRefused;
+  }
+  return link::Reason::kLoopRefused;
+}
+
+link::LoopVerdict RuntimeLinkSink::Apply(const link::LoopCommand& c) {
+  CommandResult r;
+  switch (c.kind) {
+    case link::CommandKind::kSetParams:
+      // The link numbers an accepted set based_on + 1; the runtime checks based_on.
+      r = rt_->SetParams(c.params, c.params_version - 1);
+      break;
+    case link::CommandKind::kSetParticipant:
+      r = rt_->SetParticipant(c.participant_code.view(), c.body_mass_kg);
+      break;
+    case link::CommandKind::kSetLoa:
+      r = rt_->SetLoa(c.loa_target, c.loa_rate_per_s);
+      break;
+    case link::CommandKind::kStart:
+      r = rt_->Start();
+      break;
+    case link::CommandKind::kStop:
+      r = rt_->Stop();
+      break;
+    case link::CommandKind::kClearFault:
+      r = rt_->ClearFault();
+      break;
+    case link::CommandKind::kEstop:
+      rt_->EStop();
+      r.accepted = true;
+      r.text = "e-stop";
+      break;
+  }
+  link::LoopVerdict v;
+  v.accepted = r.accepted;
+  v.reason = ToLinkReason(r.reason);
+  v.text = r.text;
+  v.clamped = r.clamped;
+  v.loa_target = r.loa_target;
+  v.loa_rate_per_s = r.loa_rate_per_s;
+  v.t_us = r.t_us;
+  return v;
+}
+
+void RuntimeLinkSink::OnConsolePresence(bool present) noexcept {
+  // Lost means: a console had control and is gone (hold the level, freeze the ramp).
+  if (present) had_console_.store(true);
+  rt_->FreezeRamp(!present && had_console_.load());
+}
+
+link::TelemetrySample ToLinkTelemetry(const TelemetryRecord& r) {
+  link::TelemetrySample t;
+  t.seq = r.seq;
+  t.t_sample_us = r.t_us;
+  const auto& o = r.output;
+  t.torso_rad = float(r.input.torso.angle_rad);
+  t.theta_diff_rad = float(o.theta_diff_rad);
+  t.theta_diff_vel_rad_s = float(o.theta_diff_vel_rad_s);
+  t.beta_raw = float(o.beta_raw);
+  t.beta = float(o.beta);
+  t.quiet_time_s = float(o.quiet_time_s);
+  t.loa = float(o.loa);
+  t.loa_target = float(o.loa_target);
+  t.fault_gain = float(o.fault_gain);
+  t.fault = static_cast<std::uint16_t>(o.fault);
+  t.limit = static_cast<std::uint16_t>(o.limit);
+  t.flags = (r.state == RunState::kAssisting ? link::kFlagAssisting : 0u) |
+            (r.estop ? link::kFlagEstop : 0u) |
+            (r.ramp_frozen ? link::kFlagConsoleLost | link::kFlagRampFrozen : 0u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto& so = o.side[i];
+    auto& ss = t.side[i];
+    ss.thigh_rad = float(r.input.thigh[i].angle_rad);
+    ss.hip_rad = float(so.hip_rad);
+    ss.hip_vel_rad_s = float(so.hip_vel_rad_s);
+    ss.tau_ext = float(so.tau_ext);
+    ss.tau_flex = float(so.tau_flex);
+    ss.eta_ext = float(so.eta_ext);
+    ss.eta_flex = float(so.eta_flex);
+    ss.tau_gait = float(so.tau_gait);
+    ss.tau_sts = float(so.tau_sts);
+    ss.eta_sts_vel = float(so.eta_sts_vel);
+    ss.eta_sts_torso = float(so.eta_sts_torso);
+    ss.tau_sts_mod = float(so.tau_sts_mod);
+    ss.alpha = float(so.alpha);
+    ss.attenuation = float(so.attenuation);
+    ss.tau_gait_mod = float(so.tau_gait_mod);
+    ss.tau_act = float(so.tau_act);
+    ss.tau_scaled_Nm = float(so.tau_scaled_Nm);
+    ss.tau_filtered_Nm = float(so.tau_filtered_Nm);
+    ss.tau_cmd_Nm = float(r.torque_sent_Nm[i]);
+    ss.tau_measured_Nm = float(r.torque_measured_Nm[i]);
+    ss.motor_vel_rad_s = float(r.motor_vel_rad_s[i]);
+    ss.power_W = float(r.torque_sent_Nm[i] * so.hip_vel_rad_s);
+    ss.motor_temp_C = float(r.motor_temp_C[i]);
+    ss.heel_strike = so.heel_strike;
+    ss.limit = static_cast<std::uint16_t>(so.limit);
+  }
+  return t;
+}
+
+link::DeviceStatus ToLinkStatus(const RuntimeStatus& s) {
+  link::DeviceStatus d;
+  d.t_sample_us = s.t_us;
+  d.state = ToLinkState(s.state);
+  d.fault = s.fault;
+  d.limit = s.limit;
+  d.loa = s.loa;
+  d.loa_target = s.loa_target;
+  d.loa_rate_per_s = s.loa_rate_per_s;
+  d.ramp_frozen = s.ramp_frozen;
+  d.params_version = s.params_version;
+  d.participant_code.Set(std::string_view(s.participant_code.data()));
+  d.body_mass_kg = s.body_mass_kg;
+  d.ticks = s.ticks;
+  d.overruns = s.overruns;
+  d.jitter_max_us = float(s.max_late_us);
+  return d;
+}
+
+TelemetryBridge::TelemetryBridge(DeviceRuntime* rt, link::LinkServer* server)
+    : rt_(rt), server_(server) {
+  thread_ = std::thread([this] {
+    TelemetryRecord rec;
+    auto next_status = std::chrono::steady_clock::now();
+    while (!stop_.load()) {
+      while (rt_->telemetry().TryPop(&rec)) server_->PushTelemetry(ToLinkTelemetry(rec));
+      if (std::chrono::steady_clock::now() >= next_status) {
+        server_->UpdateStatus(ToLinkStatus(rt_->status()));
+        next_status += std::chrono::milliseconds(10);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+  });
+}
+
+TelemetryBridge::~TelemetryBridge() {
+  stop_ = true;
+  if (thread_.joinable()) thread_.join();
+}
+
+}  // namespace exotune::runtime
