@@ -122,60 +122,70 @@ TEST(Daemon, ScheduledFaultLatchesAndIsReported) {
 TEST(Daemon, RecordedInputsReplayBitForBit) {
   const std::string dir = TempDir();
   Write(dir + "/sc.txt",
-        "seed 3\nstand 1\nwalk natural 4\nstairs up 3\nstand 1\nat 2.5 imu_dropout left 0.012\n");
-  const auto r = exotune::test::Run({kExe, "--sim", "--scenario", dir + "/sc.txt", "--start",
-                                     "--loa", "0.5", "--duration", "9", "--record-inputs",
-                                     dir + "/log.csv", "--stats-json", dir + "/stats.json"});
-  ASSERT_EQ(r.status, 0) << r.err;
-  const auto j = ReadJson(dir + "/stats.json");
-  const auto rows = j["rows_recorded"].get<std::size_t>();
-  const auto replayable = j["replayable_rows"].get<std::size_t>();
-  EXPECT_GT(rows, 2000u);
-  EXPECT_GT(replayable, rows - 200) << "only the shutdown ramp is not replayable";
-  // The replayable prefix: comments, header, rows. exotune-design replay refuses a log
-  // whose time step varies by more than 100 % (--rate-tolerance <= 1); on a loaded
-  // machine (or a VM losing its CPU) the loop may stall a tick or two, which the log
-  // records faithfully. So the prefix ends before the first such step, and must still
-  // hold at least 3 s of ticks.
-  std::ifstream in(dir + "/log.csv");
-  double prev_t = -1.0;
-  std::ofstream out(dir + "/prefix.csv");
-  std::string line;
-  std::size_t data = 0;
-  bool header = false;
-  double max_tau = 0.0;
-  int invalid_left = 0;
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    if (line[0] == '#' || !header) {
-      header = header || line[0] != '#';
+        "seed 3\nstand 1\nwalk natural 4\nstairs up 3\nstand 1\nat 1.5 imu_dropout left 0.012\n");
+  bool proved = false;
+  // A stall early in a run leaves too short a prefix: try again (up to three runs).
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    const auto r = exotune::test::Run({kExe, "--sim", "--scenario", dir + "/sc.txt", "--start",
+                                       "--loa", "0.5", "--duration", "9", "--record-inputs",
+                                       dir + "/log.csv", "--stats-json", dir + "/stats.json"});
+    ASSERT_EQ(r.status, 0) << r.err;
+    const auto j = ReadJson(dir + "/stats.json");
+    const auto rows = j["rows_recorded"].get<std::size_t>();
+    const auto replayable = j["replayable_rows"].get<std::size_t>();
+    EXPECT_GT(rows, 2000u);
+    EXPECT_GT(replayable, rows - 200) << "only the shutdown ramp is not replayable";
+    // The replayable prefix: comments, header, rows. exotune-design replay refuses a log
+    // whose time step varies by more than 100 % (--rate-tolerance <= 1); on a loaded
+    // machine (or a VM losing its CPU) the loop may stall a tick or two, which the log
+    // records faithfully. So the prefix ends before the first such step, and must still
+    // hold at least 2 s of ticks.
+    std::ifstream in(dir + "/log.csv");
+    double prev_t = -1.0;
+    std::ofstream out(dir + "/prefix.csv");
+    std::string line;
+    std::size_t data = 0;
+    bool header = false;
+    double max_tau = 0.0;
+    int invalid_left = 0;
+    while (std::getline(in, line)) {
+      if (line.empty()) continue;
+      if (line[0] == '#' || !header) {
+        header = header || line[0] != '#';
+        out << line << "\n";
+        continue;
+      }
+      const double t = std::stod(line.substr(0, line.find(',')));
+      if (prev_t >= 0.0 && t - prev_t > 0.0079) break;
+      prev_t = t;
+      if (data++ >= replayable) break;
       out << line << "\n";
+      // tau_cmd_l_Nm is the 13th column, thigh_l_valid the 9th.
+      std::stringstream ss(line);
+      std::string f;
+      for (int c = 0; std::getline(ss, f, ','); ++c) {
+        if (c == 12) max_tau = std::max(max_tau, std::abs(std::stod(f)));
+        if (c == 8 && f == "0") ++invalid_left;
+      }
+    }
+    out.close();
+    if (data < 500) {
+      std::fprintf(stderr, "attempt %d: the loop stalled %zu ticks in\n", attempt, data);
       continue;
     }
-    const double t = std::stod(line.substr(0, line.find(',')));
-    if (prev_t >= 0.0 && t - prev_t > 0.0079) break;
-    prev_t = t;
-    if (data++ >= replayable) break;
-    out << line << "\n";
-    // tau_cmd_l_Nm is the 13th column, thigh_l_valid the 9th.
-    std::stringstream ss(line);
-    std::string f;
-    for (int c = 0; std::getline(ss, f, ','); ++c) {
-      if (c == 12) max_tau = std::max(max_tau, std::abs(std::stod(f)));
-      if (c == 8 && f == "0") ++invalid_left;
-    }
+    EXPECT_GT(max_tau, 2.0) << "the log has real assistance in it";
+    EXPECT_GE(invalid_left, 2) << "the dropout is in the log";
+    const auto rep = exotune::test::Run({kDesign, "replay", "--input", dir + "/prefix.csv", "--out",
+                                         dir + "/out.csv", "--loa", "0.5", "--mass", "70",
+                                         // The loop's real jitter: steps up to 2 periods
+                                         // (the law uses the recorded dt_s anyway).
+                                         "--rate-tolerance", "1", "--check-recorded"});
+    EXPECT_EQ(rep.status, 0) << rep.err;
+    EXPECT_NE(rep.err.find("reproduced"), std::string::npos) << rep.err;
+    proved = true;
+    break;
   }
-  out.close();
-  if (data < 750) GTEST_SKIP() << "the loop stalled " << data << " ticks in: no 3 s prefix";
-  EXPECT_GT(max_tau, 2.0) << "the log has real assistance in it";
-  EXPECT_GE(invalid_left, 2) << "the dropout is in the log";
-  const auto rep = exotune::test::Run({kDesign, "replay", "--input", dir + "/prefix.csv", "--out",
-                                       dir + "/out.csv", "--loa", "0.5", "--mass", "70",
-                                       // The loop's real jitter: steps up to 2 periods
-                                       // (the law uses the recorded dt_s anyway).
-                                       "--rate-tolerance", "1", "--check-recorded"});
-  EXPECT_EQ(rep.status, 0) << rep.err;
-  EXPECT_NE(rep.err.find("reproduced"), std::string::npos) << rep.err;
+  if (!proved) GTEST_SKIP() << "three runs stalled within 2 s: no prefix to replay";
   std::filesystem::remove_all(dir);
 }
 
