@@ -1,10 +1,41 @@
 #!/usr/bin/env bash
-# ./exotune demo: the main job on its embedded default.
-# Until the console and the simulated device daemon land (issues 4, 5, 7), the demo is
-# the in-silico evaluation of the shipped default profile over the shipped normative
-# data: the paper's Table I for this build.
+# ./exotune demo [--duration S]: the main job on its embedded default.
+#
+# 1. The in-silico evaluation of the shipped default profile (the paper's Table I).
+# 2. The console on the simulated exoskeleton: a desktop window when a display is
+#    there, else an offscreen scripted acclimation that writes screenshots and says
+#    where they are. The console still runs its own in-process simulation (labelled
+#    LOCAL SIMULATION); the DDS link to `exotune-controller --sim` is issue 5/7 work.
+# Ctrl-C stops it; --duration S ends it by itself.
 set -euo pipefail
 BIN="$1"; shift
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
-echo "exotune demo: in-silico evaluation of the default profile (console: issue 7)"
-exec "$BIN/exotune-design" evaluate --data "$ROOT/assets/normative" "$@"
+DURATION=""
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --duration) DURATION="$2"; shift 2 ;;
+    *) echo "usage: ./exotune demo [--duration S]" >&2; exit 2 ;;
+  esac
+done
+echo "== exotune demo: in-silico evaluation of the default profile =="
+"$BIN/exotune-design" evaluate --data "$ROOT/assets/normative"
+echo
+if [ ! -x "$BIN/exotune" ]; then
+  echo "(the console is not built on this machine; the evaluation above is the demo)"
+  exit 0
+fi
+DATA_HOME="${XDG_DATA_HOME:-$HOME/.local/share}/exotune"
+mkdir -p "$DATA_HOME"
+args=()
+[ -n "$DURATION" ] && args+=(--duration "$DURATION")
+if [ -n "${DISPLAY:-}" ]; then
+  echo "== the console in a window (close it, or Ctrl-C, to stop) =="
+  exec "$BIN/exotune" "${args[@]}"
+fi
+SHOTS="$DATA_HOME/demo-screenshots"
+mkdir -p "$SHOTS"
+echo "== no display: a scripted acclimation offscreen =="
+"$BIN/exotune" --offscreen --size 1280x800 --script "$ROOT/assets/scripts/demo_acclimation.txt" \
+  --screenshots "$SHOTS" "${args[@]}"
+echo "screenshots written to $SHOTS:"
+ls -1 "$SHOTS"/demo_*.png
