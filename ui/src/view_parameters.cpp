@@ -274,7 +274,7 @@ void DrawParametersPanel(const ConsoleModel& m, ViewState& vs, UiIntents& out) {
           header, default_open ? ImGuiTreeNodeFlags_DefaultOpen : ImGuiTreeNodeFlags_None);
       if (WidgetRegistry* r = GetWidgetRegistry()) r->Record(std::string(gname).c_str());
       if (!open) continue;
-      char tid[16];
+      char tid[32];
       std::snprintf(tid, sizeof tid, "##t%zu", g);
       if (!ImGui::BeginTable(tid, 5, ImGuiTableFlags_SizingFixedFit)) continue;
       ImGui::TableSetupColumn("Parameter", ImGuiTableColumnFlags_WidthStretch);
