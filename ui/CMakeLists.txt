@@ -44,7 +44,11 @@ if(EXISTS ${EXOTUNE_IMGUI_GL3_SOURCE})
   # The shipped backend includes no GL header under the custom loader: give it ours.
   set_source_files_properties(${EXOTUNE_IMGUI_GL3_SOURCE} PROPERTIES
     COMPILE_OPTIONS "-include;${CMAKE_CURRENT_SOURCE_DIR}/backends/gl_loader.hpp;-w")
-  set_source_files_properties(backends/gl_loader.cpp PROPERTIES COMPILE_OPTIONS "-w")
+  # Debian's imgui 1.86 gl3w declares `GL3WglProc ptr[53]` in a union whose struct side
+  # has 54 members, and fills 54 entries through ptr[]: inside the union's storage (no
+  # memory is overwritten), but UBSan's bounds check stops there. Not our code to fix.
+  set_source_files_properties(backends/gl_loader.cpp PROPERTIES
+    COMPILE_OPTIONS "-w;-fno-sanitize=bounds")
   target_link_libraries(exotune_ui_gl PUBLIC PkgConfig::IMGUI ${CMAKE_DL_LIBS})
 
   # Offscreen: an OSMesa 3.3 core context.

@@ -266,7 +266,7 @@ TEST(BadInput, FloodIsRateLimitedEstopStillPassesAndTheLoopKeepsTime) {
   ASSERT_TRUE(Alive(*console, "exo"));
   const DeviceStatus s0 = StatusOf(*console, "exo");
   const auto t0 = Clock::now();
-  std::atomic<int> accepted{0}, limited{0}, other{0};
+  std::atomic<int> accepted{0}, limited{0}, after_estop{0}, other{0};
   std::thread flood([&] {
     for (int i = 0; i < 400; ++i) {
       const Outcome o = console->SetLoa("exo", 0.0, 0.1);
@@ -274,6 +274,8 @@ TEST(BadInput, FloodIsRateLimitedEstopStillPassesAndTheLoopKeepsTime) {
         ++accepted;
       else if (o.status == Outcome::Status::kAcked && o.ack.reason == Reason::kRateLimited)
         ++limited;
+      else if (o.status == Outcome::Status::kAcked && o.ack.reason == Reason::kFaultLatched)
+        ++after_estop;  // the flood outlived the e-stop (slow builds): rightly refused
       else
         ++other;
     }
