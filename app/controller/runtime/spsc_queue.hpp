@@ -1,11 +1,6 @@
-// Lock-free single-producer single-consumer queue: how telemetry and recorded inputs
-// leave the real-time loop without blocking it (DESIGN.md section 5, STYLE.md R2).
-//
-//   producer (the loop):  TryPush(v)   wait-free, no allocation, no system call
-//   consumer (one thread): TryPop(&v)  wait-free
-//
-// A full queue refuses the push and counts it: the loop never waits for a consumer.
-// Storage lives inside the object: create it once, before the loop starts.
+// How telemetry and recorded inputs leave the real-time loop without blocking it
+// (DESIGN.md section 5, STYLE.md R2): the lock-free single-producer single-consumer
+// queue (app/link/include/exotune/link/spsc_queue.hpp), and LatestValue for status.
 // @note Thread safety: exactly one producer thread and one consumer thread.
 #pragma once
 
@@ -15,55 +10,14 @@
 #include <cstdint>
 #include <type_traits>
 
+#include "../../link/include/exotune/link/spsc_queue.hpp"
+
 namespace exotune::runtime {
 
+// The one SPSC queue of the project is the link's (header-only, no DDS in it), so the
+// loop's telemetry and recording queues and the link's are the same code.
 template <class T, std::size_t Capacity>
-class SpscQueue {
-  static_assert(Capacity >= 2 && (Capacity & (Capacity - 1)) == 0, "power of two");
-  static_assert(std::is_trivially_copyable_v<T>, "T crosses threads by copy");
-
- public:
-  static constexpr std::size_t kCapacity = Capacity;
-
-  bool TryPush(const T& v) noexcept {
-    const std::size_t head = head_.load(std::memory_order_relaxed);
-    if (head - tail_cache_ >= Capacity) {
-      tail_cache_ = tail_.load(std::memory_order_acquire);
-      if (head - tail_cache_ >= Capacity) {
-        dropped_.fetch_add(1, std::memory_order_relaxed);
-        return false;
-      }
-    }
-    slots_[head & (Capacity - 1)] = v;
-    head_.store(head + 1, std::memory_order_release);
-    return true;
-  }
-
-  bool TryPop(T* out) noexcept {
-    const std::size_t tail = tail_.load(std::memory_order_relaxed);
-    if (tail == head_cache_) {
-      head_cache_ = head_.load(std::memory_order_acquire);
-      if (tail == head_cache_) return false;
-    }
-    *out = slots_[tail & (Capacity - 1)];
-    tail_.store(tail + 1, std::memory_order_release);
-    return true;
-  }
-
-  std::size_t size() const noexcept {
-    return head_.load(std::memory_order_acquire) - tail_.load(std::memory_order_acquire);
-  }
-  std::uint64_t dropped() const noexcept { return dropped_.load(std::memory_order_relaxed); }
-
- private:
-  static constexpr std::size_t kLine = 64;
-  alignas(kLine) std::atomic<std::size_t> head_{0};
-  std::size_t tail_cache_ = 0;
-  std::atomic<std::uint64_t> dropped_{0};
-  alignas(kLine) std::atomic<std::size_t> tail_{0};
-  std::size_t head_cache_ = 0;
-  alignas(kLine) std::array<T, Capacity> slots_{};
-};
+using SpscQueue = link::SpscQueue<T, Capacity>;
 
 // The latest value of a trivially copyable struct, written by one thread (the loop,
 // wait-free) and read by others (status requests): a triple buffer. Readers serialise
