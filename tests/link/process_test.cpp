@@ -89,8 +89,15 @@ TEST(Commands, StartRampStopAreAckedAndReachTheLoop) {
   ASSERT_TRUE(console->Stop("exo").accepted());
   EXPECT_TRUE(console->WaitFor(
       "exo", [](const DeviceInfo& d) { return d.status.state == DeviceState::kIdle; }, ms(2000)));
-  const TelemetryRing* ring = console->Telemetry("exo");
-  ASSERT_NE(ring, nullptr);
+  // The ring appears with the first telemetry sample; under load (ctest -j with the
+  // qemu and fuzz tests) the secured telemetry reader can match a little later than
+  // the command topics, so wait for it rather than assume it.
+  const TelemetryRing* ring = nullptr;
+  for (const auto t_end = Clock::now() + ms(3000); !ring && Clock::now() < t_end;) {
+    ring = console->Telemetry("exo");
+    if (!ring) std::this_thread::sleep_for(ms(10));
+  }
+  ASSERT_NE(ring, nullptr) << "no telemetry at all within 3 s";
   const auto until = Clock::now() + ms(2000);
   while (ring->stats().received < 250 && Clock::now() < until) std::this_thread::sleep_for(ms(10));
   EXPECT_GE(ring->stats().received, 250u);  // one second at 250 Hz
