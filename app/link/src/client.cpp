@@ -376,6 +376,21 @@ Outcome LinkClient::SendAndWait(Command cmd, std::chrono::milliseconds timeout) 
   std::vector<exotune_msgs_NamedValue> storage;
   detail::ToMsg(cmd, &msg, &storage);
   const auto t0 = Clock::now();
+  // A device found through its status may not be matched yet on the command and ack
+  // topics (with security the handshake runs per endpoint): a command written before
+  // that is lost, and so is an ack written before our reader matched. Wait for both
+  // matches within the timeout, then write (if they never come, the wait for the ack
+  // below times out as it would have).
+  for (const auto match_until = t0 + timeout; Clock::now() < match_until;) {
+    dds_publication_matched_status_t pm{};
+    dds_subscription_matched_status_t sm{};
+    const bool w_ok =
+        dds_get_publication_matched_status(m.w_cmd.get(), &pm) >= 0 && pm.current_count > 0;
+    const bool r_ok = !m.r_ack || (dds_get_subscription_matched_status(m.r_ack.get(), &sm) >= 0 &&
+                                   sm.current_count > 0);
+    if (w_ok && r_ok) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
   const dds_return_t rc = dds_write(m.w_cmd.get(), &msg);
   std::unique_lock lock(m.mu);
   if (rc < 0) {
