@@ -303,7 +303,11 @@ TEST(BadInput, FloodIsRateLimitedEstopStillPassesAndTheLoopKeepsTime) {
   const double elapsed_s = static_cast<double>(s1.t_sample_us - s0.t_sample_us) * 1e-6;
   const double ticks = static_cast<double>(s1.ticks - s0.ticks);
   EXPECT_GT(ticks, 0.9 * 250.0 * elapsed_s) << "the loop lost time under the flood";
-  EXPECT_LE(s1.overruns - s0.overruns, 2u);
+  // A starved loop loses ticks (above) and overruns on most of them. A loaded 2-core CI VM
+  // running ctest -j also preempts a healthy loop past one period now and then (CI saw 3 in
+  // ~450 ticks), so the bound is a rate: at most 1 % of the ticks, plus 2.
+  EXPECT_LE(static_cast<double>(s1.overruns - s0.overruns), 2.0 + 0.01 * ticks)
+      << "the flood made the loop overrun";
 }
 
 TEST(LateJoiner, SeesTheStatusAndTheAppliedSetAtOnce) {
