@@ -35,7 +35,12 @@ fi
 SHOTS="$DATA_HOME/demo-screenshots"
 mkdir -p "$SHOTS"
 echo "== no display: a scripted acclimation offscreen =="
-"$BIN/exotune" --offscreen --size 1280x800 --script "$ROOT/assets/scripts/demo_acclimation.txt" \
-  --screenshots "$SHOTS" "${args[@]}"
+# The script creates participant DEMO01: its own database, fresh each run (a second run
+# on the same file would find DEMO01 taken and record nothing).
+DEMO_DB="$DATA_HOME/demo.db"
+rm -f "$DEMO_DB" "$DEMO_DB-wal" "$DEMO_DB-shm"
+"$BIN/exotune" --offscreen --db "$DEMO_DB" --size 1280x800 \
+  --script "$ROOT/assets/scripts/demo_acclimation.txt" --screenshots "$SHOTS" "${args[@]}"
 echo "screenshots written to $SHOTS:"
 ls -1 "$SHOTS"/demo_*.png
+echo "records in $DEMO_DB (./exotune db --db $DEMO_DB sessions)"

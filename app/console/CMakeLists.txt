@@ -1,14 +1,20 @@
 # exotune: the console executable. The composition root of the UI: views (exotune_ui),
 # a device source (local simulation now; the DDS link client later) and a record store
-# (in memory now; the SQLite storage library later), plus the render backends.
+# (the SQLite storage library, or in memory), plus the render backends.
+# exotune_console_core has no DDS; it links the storage library (StorageRecordStore's
+# header holds a storage::Store, hence PUBLIC).
 add_library(exotune_console_core STATIC
   console_app.cpp
   local_sim_source.cpp
   record_store.cpp
+  storage_record_store.cpp
 )
 target_include_directories(exotune_console_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(exotune_console_core PUBLIC exotune::ui exotune::controller)
+target_link_libraries(exotune_console_core PUBLIC exotune::ui exotune::controller
+  exotune::storage)
 target_compile_options(exotune_console_core PRIVATE ${EXOTUNE_WARNINGS})
+target_compile_definitions(exotune_console_core PRIVATE
+  EXOTUNE_VERSION="${EXOTUNE_VERSION_STRING}")
 
 if(TARGET exotune_ui_offscreen AND TARGET exotune_ui_desktop)
   add_executable(exotune main.cpp)

@@ -20,6 +20,16 @@ std::string Pct(double v) {
   return b;
 }
 
+// What an apply changes, for the stored event (SI units).
+std::vector<EventDetail::Change> Changes(const ParamSet& from, const ParamSet& to) {
+  std::vector<EventDetail::Change> out;
+  for (std::size_t i = 0; i < controller::kParamCount; ++i) {
+    if (from.values[i] == to.values[i]) continue;
+    out.push_back({std::string(controller::kParamTable[i].name), from.values[i], to.values[i]});
+  }
+  return out;
+}
+
 // "gait.k_ext.left 1.20 -> 1.45 N·m/kg/rad; ..." for the log.
 std::string DiffText(const ParamSet& from, const ParamSet& to) {
   std::string out;
@@ -127,6 +137,7 @@ ConsoleApp::ConsoleApp(DeviceSource& device, RecordStore& store,
   model_.device.simulated = device_.simulated();
   model_.device.source_label = device_.Label();
   model_.participant.store_label = store_.Describe();
+  model_.participant.store_error = store_.Problem();
   for (const auto& p : store_.Participants())
     model_.participant.participants.push_back({p.code, p.body_mass_kg, p.height_m});
   // One device on offer: connect to it (the clinician still sees which one).
@@ -162,12 +173,21 @@ void ConsoleApp::Update(double now_s) {
   if (st.fault != last_fault_) {
     if (st.fault != Fault::kNone) {
       auto_ramp_.Cancel();
+      EventDetail d;
+      if (st.fault == Fault::kEstop) {
+        d.estop = EventDetail::EstopSource::kDevice;
+      } else {
+        d.fault = EventDetail::Fault{static_cast<std::uint16_t>(st.fault), false};
+      }
       Event(st.fault == Fault::kEstop ? "estop" : "fault",
             std::string(st.fault == Fault::kEstop ? "Stopped: torque ramped to zero" : "Fault: ") +
                 (st.fault == Fault::kEstop ? "" : std::string(controller::ToString(st.fault))),
-            LogEntry::Level::kFault);
+            LogEntry::Level::kFault, std::move(d));
     } else {
-      Event("fault", "Fault cleared: assistance restarts from LoA 0 %", LogEntry::Level::kInfo);
+      EventDetail d;
+      d.fault = EventDetail::Fault{static_cast<std::uint16_t>(last_fault_), true};
+      Event("fault", "Fault cleared: assistance restarts from LoA 0 %", LogEntry::Level::kInfo,
+            std::move(d));
     }
     last_fault_ = st.fault;
   }
@@ -190,7 +210,11 @@ void ConsoleApp::Update(double now_s) {
   if (apply_ && model_.now_s - apply_->sent_s > kApplyTimeout_s) {
     p.apply = {ui::ApplyStatus::State::kLost, apply_->id, 0,
                "The device did not answer: nothing was applied, the draft is kept."};
-    Event("ack", "Apply got no answer from the device; draft kept", LogEntry::Level::kWarning);
+    EventDetail d;
+    d.ack = EventDetail::Ack{apply_->id, EventDetail::AckResult::kTimeout, "no answer",
+                             model_.now_s - apply_->sent_s};
+    Event("ack", "Apply got no answer from the device; draft kept", LogEntry::Level::kWarning,
+          std::move(d));
     apply_.reset();
   }
 
@@ -212,8 +236,11 @@ void ConsoleApp::Update(double now_s) {
     c.loa_target = req->target;
     c.rate_per_s = req->rate_per_s;
     Send(c);
-    if (auto_ramp_.phase() == ui::AssistanceView::AutoRamp::kHolding)
-      Event("loa", "Auto-ramp: " + auto_ramp_.status(), LogEntry::Level::kChange);
+    if (auto_ramp_.phase() == ui::AssistanceView::AutoRamp::kHolding) {
+      EventDetail d;
+      d.loa = EventDetail::Loa{req->target, req->rate_per_s};
+      Event("loa", "Auto-ramp: " + auto_ramp_.status(), LogEntry::Level::kChange, std::move(d));
+    }
   }
   a.auto_ramp = auto_ramp_.phase();
   a.auto_status = auto_ramp_.status();
@@ -239,13 +266,35 @@ void ConsoleApp::Execute(const ui::UiIntents& intents) {
   for (const auto& i : intents.items) Handle(i);
 }
 
-void ConsoleApp::Event(std::string kind, std::string text, LogEntry::Level level) {
+void ConsoleApp::Event(std::string kind, std::string text, LogEntry::Level level,
+                       EventDetail detail) {
   model_.Log(level, text);
+  Record(std::move(kind), std::move(text), std::move(detail));
+}
+
+void ConsoleApp::Record(std::string kind, std::string text, EventDetail detail) {
   if (session_ == 0) return;
   try {
-    store_.AddEvent(session_, {model_.now_s, std::move(kind), std::move(text)});
+    store_.AddEvent(session_, {model_.now_s, std::move(kind), std::move(text), std::move(detail)});
   } catch (const std::exception& e) {
     model_.participant.store_error = std::string("Not saved (kept in memory): ") + e.what();
+  }
+}
+
+void ConsoleApp::Export() {
+  const int session = session_ != 0 ? session_ : last_session_;
+  if (session == 0) {
+    model_.Log(LogEntry::Level::kWarning, "No session to export: start one first.");
+    return;
+  }
+  try {
+    const ExportResult r = store_.ExportSession(session);
+    Event("export",
+          "Session exported to " + r.dir + " (" + std::to_string(r.events) + " events, " +
+              std::to_string(r.samples) + " samples)",
+          LogEntry::Level::kInfo);
+  } catch (const std::exception& e) {
+    model_.Log(LogEntry::Level::kWarning, std::string("Export failed: ") + e.what());
   }
 }
 
@@ -282,10 +331,19 @@ void ConsoleApp::SendParams(const ParamSet& params, std::string note, std::strin
   f.sent_s = model_.now_s;
   f.id = Send(c);
   p.apply = {ui::ApplyStatus::State::kPending, f.id, c.version, {}};
+  // The participant's words are their own event (typed feedback in the database); the
+  // session log shows them with the apply.
+  if (!f.note.empty() && kind == "apply") {
+    EventDetail fb;
+    fb.profile_version = c.version;
+    Record("feedback", f.note, std::move(fb));
+  }
+  EventDetail d;
+  d.apply = EventDetail::Apply{f.id, c.version, Changes(p.applied, params)};
   Event(kind,
         "Apply requested (" + DiffText(p.applied, params) + ")" +
             (f.note.empty() ? std::string() : "; feedback: \"" + f.note + "\""),
-        LogEntry::Level::kChange);
+        LogEntry::Level::kChange, std::move(d));
   apply_ = std::move(f);
 }
 
@@ -300,7 +358,9 @@ void ConsoleApp::Handle(const ui::Intent& intent) {
           c.kind = DeviceCommand::Kind::kEstop;
           Send(c);
           auto_ramp_.Cancel();
-          Event("estop", "STOP pressed", LogEntry::Level::kFault);
+          EventDetail d;
+          d.estop = EventDetail::EstopSource::kConsole;
+          Event("estop", "STOP pressed", LogEntry::Level::kFault, std::move(d));
         } else if constexpr (std::is_same_v<T, in::ClearFault>) {
           DeviceCommand c;
           c.kind = DeviceCommand::Kind::kClearFault;
@@ -340,7 +400,9 @@ void ConsoleApp::Handle(const ui::Intent& intent) {
           char b[96];
           std::snprintf(b, sizeof b, "LoA target %s at %.1f %%/s", Pct(x.target).c_str(),
                         x.rate_per_s * 100.0);
-          Event("loa", b, LogEntry::Level::kChange);
+          EventDetail d;
+          d.loa = EventDetail::Loa{x.target, x.rate_per_s};
+          Event("loa", b, LogEntry::Level::kChange, std::move(d));
         } else if constexpr (std::is_same_v<T, in::StartAutoRamp>) {
           if (!m.assistance.running) Handle(in::StartAssistance{});
           auto_ramp_.Start(x.target_Nm, x.rate_per_s, m.now_s);
@@ -388,7 +450,11 @@ void ConsoleApp::Handle(const ui::Intent& intent) {
           const auto& code =
               m.participant.participants[static_cast<std::size_t>(m.participant.active)].code;
           try {
-            session_ = store_.StartSession(code, m.now_s);
+            SessionStart start;
+            start.kind = x.kind == in::StartSession::Kind::kRefinement ? SessionKind::kRefinement
+                                                                       : SessionKind::kAcclimation;
+            start.device_id = m.device.selected_id;
+            session_ = store_.StartSession(code, m.now_s, start);
           } catch (const std::exception& e) {
             m.participant.store_error = std::string("Not saved (kept in memory): ") + e.what();
           }
@@ -403,12 +469,13 @@ void ConsoleApp::Handle(const ui::Intent& intent) {
           } catch (const std::exception& e) {
             m.participant.store_error = std::string("Not saved: ") + e.what();
           }
+          last_session_ = session_;
           session_ = 0;
           m.participant.session_active = false;
         } else if constexpr (std::is_same_v<T, in::AddNote>) {
           Event("note", "Note: " + x.text, LogEntry::Level::kInfo);
         } else if constexpr (std::is_same_v<T, in::ExportSession>) {
-          Event("export", "Export needs the storage library (issue 6)", LogEntry::Level::kWarning);
+          Export();
         } else if constexpr (std::is_same_v<T, in::SetFontScale>) {
           font_scale_request_ = std::clamp(x.scale, 0.75f, 2.5f);
         }
@@ -474,10 +541,18 @@ void ConsoleApp::OnAck(const CommandAck& ack) {
                      std::to_string(static_cast<int>(model_.now_s)) + " s"};
       model_.AddMarker(model_.now_s, ui::TraceMarker::Kind::kParamChange,
                        "v" + std::to_string(version));
-      Event("ack", "Device applied v" + std::to_string(version), LogEntry::Level::kChange);
+      EventDetail d;
+      d.ack = EventDetail::Ack{ack.request_id, EventDetail::AckResult::kAccepted, {},
+                               model_.now_s - apply_->sent_s};
+      Event("ack", "Device applied v" + std::to_string(version), LogEntry::Level::kChange,
+            std::move(d));
     } else {
       p.apply = {ui::ApplyStatus::State::kRejected, ack.request_id, 0, ack.reason};
-      Event("ack", "Device refused the apply: " + ack.reason, LogEntry::Level::kWarning);
+      EventDetail d;
+      d.ack = EventDetail::Ack{ack.request_id, EventDetail::AckResult::kRejected, ack.reason,
+                               model_.now_s - apply_->sent_s};
+      Event("ack", "Device refused the apply: " + ack.reason, LogEntry::Level::kWarning,
+            std::move(d));
     }
     apply_.reset();
     return;

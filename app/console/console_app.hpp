@@ -78,7 +78,12 @@ class ConsoleApp {
 
  private:
   void Handle(const ui::Intent& i);
-  void Event(std::string kind, std::string text, ui::LogEntry::Level level);
+  // Log to the session log and, during a session, record in the store.
+  void Event(std::string kind, std::string text, ui::LogEntry::Level level,
+             EventDetail detail = {});
+  // Record in the store only (during a session); the session log already says it.
+  void Record(std::string kind, std::string text, EventDetail detail = {});
+  void Export();
   std::uint64_t Send(DeviceCommand cmd);
   void SendParams(const controller::ParamSet& p, std::string note, std::string kind);
   void OnAck(const CommandAck& ack);
@@ -95,6 +100,7 @@ class ConsoleApp {
   AutoRamp auto_ramp_;
   std::uint64_t next_request_ = 1;
   int session_ = 0;
+  int last_session_ = 0;  // the session to export once it has ended
   struct InFlight {
     std::uint64_t id = 0;
     controller::ParamSet params;

@@ -9,6 +9,13 @@
 // device time by a fixed 1/60 s so a run gives the same pixels every time.
 // --bench-frames N: offscreen, every panel open, 60 s of telemetry in a 60 s window;
 // prints ui.frame_ms_p50 and ui.frame_ms_p99 over N frames.
+//
+// Records: the exotune database, --db FILE (default: the storage library's default,
+// the same file `exotune db` uses: $XDG_DATA_HOME/exotune/exotune.db, else
+// ~/.local/share/exotune/exotune.db); session exports go to --export-dir (default:
+// "exports" next to the database). --memory keeps them in memory only (not saved). A
+// database that cannot be opened (not SQLite, foreign, corrupt, unwritable) is left
+// untouched: the console says why and keeps the records in memory.
 #include <imgui.h>
 #include <imgui_internal.h>
 #include <malloc.h>
@@ -32,6 +39,7 @@
 #include "console_app.hpp"
 #include "local_sim_source.hpp"
 #include "record_store.hpp"
+#include "storage_record_store.hpp"
 
 namespace {
 
@@ -44,6 +52,8 @@ struct Options {
   bool offscreen = false;
   std::string size = "1280x800";
   std::string script, screenshots = ".", data;
+  bool memory = false;  // --memory: records in memory only
+  std::string db = storage::DefaultDbPath(), export_dir;
   int frames = 0;
   double duration_s = 0.0;
   float font_scale = 1.0f;
@@ -57,6 +67,22 @@ std::string DefaultDataDir() {
 #else
   return "assets/normative";
 #endif
+}
+
+// The records: the database of --db, else (--memory, or it cannot be opened) memory.
+std::unique_ptr<console::RecordStore> MakeRecordStore(const Options& o) {
+  if (o.memory || o.bench_frames > 0) return std::make_unique<console::MemoryStore>();
+  try {
+    console::StorageStoreOptions so;
+    so.export_dir = o.export_dir;
+    auto s = console::StorageRecordStore::Open(o.db, so);
+    std::cerr << "exotune: records in " << s->path() << "\n";
+    return s;
+  } catch (const std::exception& e) {
+    std::cerr << "exotune: cannot use the database: " << e.what()
+              << "\nexotune: records are kept IN MEMORY ONLY this run: nothing will be saved\n";
+    return std::make_unique<console::MemoryStore>(std::string("Database not used: ") + e.what());
+  }
 }
 
 int Run(const Options& o) {
@@ -104,7 +130,8 @@ int Run(const Options& o) {
   backend->SetClearColor(ui::kBackgroundRgb[0], ui::kBackgroundRgb[1], ui::kBackgroundRgb[2]);
 
   console::LocalSimSource device(normative);
-  console::MemoryStore store;
+  std::unique_ptr<console::RecordStore> records = MakeRecordStore(o);
+  console::RecordStore& store = *records;
   console::ConsoleApp app(device, store, normative);
   app.view().font_scale = scale;
 
@@ -265,6 +292,12 @@ int main(int argc, char** argv) {
   cli.add_option("--duration", o.duration_s, "Stop after S seconds");
   cli.add_option("--font-scale", o.font_scale, "Font and size scale (high-DPI screens)")
       ->check(CLI::Range(0.75, 2.5));
+  auto* db_opt =
+      cli.add_option("--db", o.db, "Database file for the records")->capture_default_str();
+  cli.add_flag("--memory", o.memory, "Keep the records in memory only (not saved)")
+      ->excludes(db_opt);
+  cli.add_option("--export-dir", o.export_dir,
+                 "Folder for session exports (default: exports/ next to the database)");
   cli.add_option("--bench-frames", o.bench_frames,
                  "Benchmark: offscreen, N frames, print ui.frame_ms_p50/p99");
   std::reverse(args.begin(), args.end());

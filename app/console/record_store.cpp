@@ -31,8 +31,8 @@ int MemoryStore::SaveVersion(const std::string& code, const VersionRecord& v) {
   return 1;
 }
 
-int MemoryStore::StartSession(const std::string& code, double t_s) {
-  sessions_.push_back({code, t_s, -1, {}});
+int MemoryStore::StartSession(const std::string& code, double t_s, const SessionStart& start) {
+  sessions_.push_back({code, start, t_s, -1, {}});
   return static_cast<int>(sessions_.size());
 }
 

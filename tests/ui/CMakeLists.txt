@@ -10,6 +10,13 @@ if(TARGET exotune_console_core)
     SOURCES test_console.cpp
     LIBS exotune_console_core exotune::params_io
     LABELS sim)
+  # The console's records in a real SQLite file (StorageRecordStore), read back with the
+  # storage library.
+  find_package(SQLite3 REQUIRED)
+  exotune_add_test(NAME exotune_test_console_storage
+    SOURCES test_console_storage.cpp
+    LIBS exotune_console_core exotune::params_io SQLite::SQLite3
+    LABELS integration)
 endif()
 
 # Screenshot tests: one ctest per script in scripts/; each screenshot the script takes

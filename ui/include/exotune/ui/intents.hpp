@@ -4,6 +4,7 @@
 // press a widget and check exactly what was asked.
 #pragma once
 
+#include <cstdint>
 #include <exotune/controller/fault.hpp>
 #include <exotune/controller/params.hpp>
 #include <string>
@@ -58,7 +59,10 @@ struct CreateParticipant {
   double body_mass_kg = 70.0;
   double height_m = 1.70;
 };
-struct StartSession {};
+struct StartSession {
+  enum class Kind : std::uint8_t { kAcclimation, kRefinement };
+  Kind kind = Kind::kAcclimation;  // recorded with the session
+};
 struct EndSession {};
 struct AddNote {
   std::string text;
