@@ -61,7 +61,10 @@ void DrawParticipantPanel(const ConsoleModel& m, ViewState& vs, UiIntents& out) 
       ImGui::TextDisabled(active ? "not recording" : "choose a participant first");
     }
     if (!p.store_error.empty()) {
+      // Wrapped: the reason is the point ("not a database", "disk full", the file).
+      ImGui::PushTextWrapPos(0.0f);
       ColoredText(color::kFault, p.store_error);
+      ImGui::PopTextWrapPos();
     } else if (!p.store_label.empty()) {
       ImGui::PushTextWrapPos(0.0f);
       ImGui::TextDisabled("Records: %s", p.store_label.c_str());
