@@ -4,7 +4,9 @@
 #include <exotune/storage/export.hpp>
 #include <filesystem>
 #include <stdexcept>
+#include <type_traits>
 #include <utility>
+#include <variant>
 
 #ifndef EXOTUNE_VERSION
 #define EXOTUNE_VERSION "unknown"

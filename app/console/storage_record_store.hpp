@@ -75,6 +75,9 @@ class StorageRecordStore final : public RecordStore {
   static std::unique_ptr<StorageRecordStore> Open(const std::string& path,
                                                   StorageStoreOptions options = {});
   ~StorageRecordStore() override;  // flushes and ends nothing: open sessions stay open
+  // Not copyable or movable: the session writers point at store_.
+  StorageRecordStore(const StorageRecordStore&) = delete;
+  StorageRecordStore& operator=(const StorageRecordStore&) = delete;
 
   std::string Describe() const override;  // "SQLite database PATH"
   std::vector<ParticipantRecord> Participants() override;
