@@ -42,6 +42,9 @@ awk -v secs="$SECONDS_LOG" 'BEGIN {
 best() { sort -g | tail -1; }
 run_mode() {  # $1: extra options; prints the timing lines of three runs
   for run in 1 2 3; do
+    # A new output file each run: truncating the last run's 107 MB (freeing its page
+    # cache) inside the timed open would bill this run for the previous one's output.
+    rm -f "$WORK/out.csv"
     "$EXE" replay --input "$WORK/log.csv" --out "$WORK/out.csv" --timing $1 2>"$WORK/err.txt" ||
       { cat "$WORK/err.txt" >&2; exit 1; }
     cat "$WORK/err.txt"

@@ -96,8 +96,9 @@ void RunAndWrite(rp::Replay& replay, const rp::InputLog& log, rp::CsvWriter& w,
     const std::size_t end = std::min(rows, begin + part_rows);
     char* const start = bufs[slot][part].data();
     char* p = start;
+    rp::OutputRowCache cache;  // this buffer's rows only
     for (std::size_t j = begin; j < end; ++j) {
-      p = rp::FormatOutputRow(p, log.time_s[first_row + j], outs[slot][j], format);
+      p = rp::FormatOutputRow(p, log.time_s[first_row + j], outs[slot][j], format, &cache);
     }
     lens[slot][part] = static_cast<std::size_t>(p - start);
   };

@@ -13,6 +13,7 @@
 #include <cstring>
 
 #include "replay_log.hpp"
+#include "replay_number.hpp"
 
 namespace exotune::replay {
 namespace {
@@ -231,6 +232,10 @@ InputLog ParseInputLog(std::string_view text, std::string_view name, const ReadO
         double v = 0.0;
         const char* p = b;
         if (p < fe && *p == '+') ++p;
+        if (ParseDecimal(p, fe, &v)) {  // the common case, exact and fast
+          c.f64->push_back(v);
+          continue;
+        }
         const auto r = std::from_chars(p, fe, v);
         if (r.ec != std::errc() || r.ptr != fe || b == fe) {
           // Out-of-range literals (1e999) parse as errors; everything else is not a number.

@@ -1,10 +1,13 @@
 #include "replay_run.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cerrno>
 #include <charconv>
 #include <cstring>
 #include <stdexcept>
+
+#include "replay_number.hpp"
 
 namespace exotune::replay {
 namespace ctl = exotune::controller;
@@ -83,7 +86,7 @@ NumberFormat NumberFormat::Decimals(int n) {
 }
 
 char* WriteExact(char* p, double v) noexcept {
-  p = std::to_chars(p, p + kMaxNumberChars, v).ptr;
+  p = ShortestChars(p, v);  // the bytes of std::to_chars, faster (replay_number.hpp)
   *p++ = ',';
   return p;
 }
@@ -175,21 +178,41 @@ void CsvWriter::Close() {
 }
 
 namespace {
+// Writes one row's values. A number equal (bit for bit) to the same column's in the row
+// before is copied from that row's text instead of formatted again (constants, held
+// values, saturated sigmoids: over a third of the numbers of a walking log).
 struct RowVisitor {
   char** p;
   const NumberFormat* f;
-  void operator()(const char*, int, const char*, double v) const { *p = WriteNumber(*p, v, *f); }
-  void operator()(const char*, int, const char*, bool v) const { *p = WriteBit(*p, v); }
-  void operator()(const char*, int, const char*, ctl::Fault v) const {
+  OutputRowCache* cache;
+  std::size_t column = 0;
+  void operator()(const char*, int, const char*, double v) {
+    if (cache == nullptr) {
+      *p = WriteNumber(*p, v, *f);
+      return;
+    }
+    auto& c = cache->numbers[column++];
+    const auto bits = std::bit_cast<std::uint64_t>(v);
+    char* const at = *p;
+    if (c.text != nullptr && c.bits == bits) {
+      std::memcpy(at, c.text, kShortestRoom);  // c.text is a row back: no overlap
+      *p = at + c.len;
+    } else {
+      *p = WriteNumber(at, v, *f);
+    }
+    c = {bits, at, static_cast<std::uint32_t>(*p - at)};
+  }
+  void operator()(const char*, int, const char*, bool v) { *p = WriteBit(*p, v); }
+  void operator()(const char*, int, const char*, ctl::Fault v) {
     *p = WriteInteger(*p, static_cast<std::uint32_t>(v));
   }
 };
 }  // namespace
 
-char* FormatOutputRow(char* p, double time_s, const ctl::ControllerOutput& o,
-                      const NumberFormat& f) noexcept {
+char* FormatOutputRow(char* p, double time_s, const ctl::ControllerOutput& o, const NumberFormat& f,
+                      OutputRowCache* cache) noexcept {
   p = WriteExact(p, time_s);
-  VisitOutputColumns(o, RowVisitor{&p, &f});
+  VisitOutputColumns(o, RowVisitor{&p, &f, cache});
   p[-1] = '\n';
   return p;
 }

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "replay_input.hpp"
+#include "replay_number.hpp"
 
 namespace exotune::replay {
 
@@ -147,7 +148,8 @@ struct NumberFormat {
 };
 
 // Each writes one number or flag followed by ','; returns the end. The caller provides
-// room (kMaxNumberChars per number). @note no allocation.
+// room (kMaxNumberChars per number, and kShortestRoom at p: the fast formatter stores a
+// fixed-size block, replay_number.hpp). @note no allocation.
 inline constexpr std::size_t kMaxNumberChars = 26;
 char* WriteExact(char* p, double v) noexcept;
 char* WriteFixed(char* p, double v, const NumberFormat& f) noexcept;
@@ -161,10 +163,24 @@ inline char* WriteBit(char* p, bool b) noexcept {
   return p;
 }
 
-// One output row (time_s, always exact, and every intermediate) with its newline.
+// Where the previous row's numbers were written, per column, so a repeated value is
+// copied rather than formatted again. Valid while the previous row's text stays where it
+// was written, immediately before the next row: start a fresh one with every buffer.
+struct OutputRowCache {
+  struct Number {
+    std::uint64_t bits = 0;
+    const char* text = nullptr;  // nullptr: none yet
+    std::uint32_t len = 0;       // with its ','
+  };
+  std::array<Number, 64> numbers{};
+};
+
+// One output row (time_s, always exact, and every intermediate) with its newline; the
+// bytes are the same with or without a cache. Room: kMaxOutputRowChars (it includes the
+// fixed-size blocks' slack).
 inline constexpr std::size_t kMaxOutputRowChars = 64 * kMaxNumberChars;
 char* FormatOutputRow(char* p, double time_s, const controller::ControllerOutput& o,
-                      const NumberFormat& f) noexcept;
+                      const NumberFormat& f, OutputRowCache* cache = nullptr) noexcept;
 
 // A CSV file written through a large buffer. Throws std::runtime_error on I/O errors.
 class CsvWriter {

@@ -4,8 +4,9 @@
 set(_replay_src ${CMAKE_SOURCE_DIR}/app/design)
 exotune_add_test(NAME exotune_test_replay
   SOURCES test_replay_input.cpp test_replay_run.cpp test_replay_compare.cpp
+          test_replay_number.cpp
           ${_replay_src}/replay_input.cpp ${_replay_src}/replay_run.cpp
-          ${_replay_src}/replay_compare.cpp
+          ${_replay_src}/replay_compare.cpp ${_replay_src}/replay_number.cpp
   LIBS exotune::controller exotune::params_io
   LABELS unit)
 target_include_directories(exotune_test_replay PRIVATE ${_replay_src})
