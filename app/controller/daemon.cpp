@@ -5,12 +5,15 @@
 #include <signal.h>
 
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <exotune/io/param_file.hpp>
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -149,12 +152,14 @@ int RunDaemon(int argc, char** argv) {
   app.add_flag("--commands", commands, "read commands from stdin (see README)");
   app.add_option("--status-every", status_every, "print a status line every S seconds");
   app.add_option("--cpu", cpu, "pin the loop thread to this CPU");
-  std::string device_id, pki;
+  std::string device_id, pki, command_log;
   unsigned domain = 0;
 #ifdef EXOTUNE_HAVE_LINK
   app.add_option("--device-id", device_id, "serve the console link (DDS) as this device id");
   app.add_option("--domain", domain, "DDS domain of the link (0-230)");
   app.add_option("--pki", pki, "DDS Security files (app/link/make-dev-pki.sh layout, 'device')");
+  app.add_option("--command-log", command_log,
+                 "append every command's answer here, one JSON object per line (audit trail)");
 #endif
   if (argc <= 1) {
     std::fputs(app.help().c_str(), stderr);
@@ -258,6 +263,17 @@ int RunDaemon(int argc, char** argv) {
 #ifdef EXOTUNE_HAVE_LINK
   // The link: commands through RuntimeLinkSink, telemetry and status through the bridge
   // thread (which then is the telemetry queue's only consumer).
+  // The audit file outlives the server (whose threads write to it until they stop).
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> audit(nullptr, &std::fclose);
+  std::mutex audit_mu;
+  if (!command_log.empty()) {
+    audit.reset(std::fopen(command_log.c_str(), "a"));
+    if (!audit) {
+      std::fprintf(stderr, "exotune-controller: --command-log %s: %s\n", command_log.c_str(),
+                   std::strerror(errno));
+      return 2;
+    }
+  }
   std::unique_ptr<RuntimeLinkSink> sink;
   std::unique_ptr<link::LinkServer> server;
   std::unique_ptr<TelemetryBridge> bridge;
@@ -269,9 +285,30 @@ int RunDaemon(int argc, char** argv) {
     so.initial_params = cfg.params;
     so.initial_params_version = cfg.params_version;
     so.loa_max = cfg.loa_max;
+    if (audit) {
+      so.on_ack = [&audit, &audit_mu](const link::Ack& a) {
+        nlohmann::ordered_json j;
+        j["t_device_us"] = a.t_device_us;
+        j["console"] = a.console_id;
+        j["request_id"] = a.request_id;
+        j["kind"] = link::ToString(a.kind);
+        j["result"] = link::ToString(a.result);
+        j["reason"] = static_cast<unsigned>(a.reason);
+        j["text"] = a.text;
+        j["duplicate"] = a.duplicate;
+        j["params_version"] = a.params_version;
+        j["loa_target"] = a.loa_target;
+        j["loa_rate_per_s"] = a.loa_rate_per_s;
+        const std::string line = j.dump() + "\n";
+        std::lock_guard lock(audit_mu);
+        std::fputs(line.c_str(), audit.get());
+        std::fflush(audit.get());
+      };
+    }
     sink = std::make_unique<RuntimeLinkSink>(&rt);
     server = std::make_unique<link::LinkServer>(so, *sink);
-    bridge = std::make_unique<TelemetryBridge>(&rt, server.get());
+    bridge = std::make_unique<TelemetryBridge>(
+        &rt, server.get(), std::string(profile->name) + (sim ? " (simulated)" : ""));
   }
   const bool drain_here = !bridge;
 #else

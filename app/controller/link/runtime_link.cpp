@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <utility>
 
 namespace exotune::runtime {
 
@@ -168,15 +169,17 @@ link::DeviceStatus ToLinkStatus(const RuntimeStatus& s) {
   return d;
 }
 
-TelemetryBridge::TelemetryBridge(DeviceRuntime* rt, link::LinkServer* server)
-    : rt_(rt), server_(server) {
+TelemetryBridge::TelemetryBridge(DeviceRuntime* rt, link::LinkServer* server, std::string firmware)
+    : rt_(rt), server_(server), firmware_(std::move(firmware)) {
   thread_ = std::thread([this] {
     TelemetryRecord rec;
     auto next_status = std::chrono::steady_clock::now();
     while (!stop_.load()) {
       while (rt_->telemetry().TryPop(&rec)) server_->PushTelemetry(ToLinkTelemetry(rec));
       if (std::chrono::steady_clock::now() >= next_status) {
-        server_->UpdateStatus(ToLinkStatus(rt_->status()));
+        link::DeviceStatus st = ToLinkStatus(rt_->status());
+        st.firmware_profile.Set(firmware_);
+        server_->UpdateStatus(st);
         next_status += std::chrono::milliseconds(10);
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(2));

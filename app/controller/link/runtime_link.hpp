@@ -15,6 +15,7 @@
 
 #include <atomic>
 #include <exotune/link/server.hpp>
+#include <string>
 #include <thread>
 
 #include "runtime/device_runtime.hpp"
@@ -42,12 +43,14 @@ link::DeviceStatus ToLinkStatus(const RuntimeStatus& s);
 class TelemetryBridge {
  public:
   // Starts the thread: telemetry every ~2 ms (all that is queued), status every 10 ms.
-  TelemetryBridge(DeviceRuntime* rt, link::LinkServer* server);
+  // `firmware`: what the status reports as the firmware profile (e.g. "ak80-9 (simulated)").
+  TelemetryBridge(DeviceRuntime* rt, link::LinkServer* server, std::string firmware = {});
   ~TelemetryBridge();
 
  private:
   DeviceRuntime* rt_;
   link::LinkServer* server_;
+  std::string firmware_;
   std::atomic<bool> stop_{false};
   std::thread thread_;
 };

@@ -102,6 +102,7 @@ struct LinkServer::Impl {
     exotune_msgs_Ack m{};
     detail::ToMsg(a, &m);
     Write(w_ack.get(), &m);
+    if (opt.on_ack) opt.on_ack(a);
   }
 
   Ack MakeAck(const Command& c, AckResult r, Reason reason, std::string text) {

@@ -22,6 +22,7 @@
 #include <chrono>
 #include <cstdint>
 #include <exotune/controller/params.hpp>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -102,6 +103,9 @@ struct ServerOptions {
   std::size_t command_queue_limit = 32;
   // Bench only: flush telemetry every N samples with Cyclone's write batching (1: off).
   int telemetry_batch = 1;
+  // Called with every ack the device sends (the daemon's --command-log audit trail), on
+  // the rx or cmd thread, after the ack is written. Must be thread-safe and quick.
+  std::function<void(const Ack&)> on_ack;
 };
 
 class LinkServer {
