@@ -10,7 +10,8 @@ target_compile_options(exotune-design PRIVATE ${EXOTUNE_WARNINGS})
 target_compile_definitions(exotune-design PRIVATE
   EXOTUNE_VERSION="${EXOTUNE_VERSION_STRING}" EXOTUNE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
-foreach(sub controller db console link)
+# link first: the daemon and the console both link it.
+foreach(sub link controller db console)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt AND NOT "app_${sub}" IN_LIST EXOTUNE_SKIP_PARTS)
     add_subdirectory(${sub})
   endif()

@@ -17,7 +17,7 @@ EXE="$BIN/exotune"
 [ -x "$EXE" ] || { echo "ui_bench: $EXE not built" >&2; exit 1; }
 best50=""; best99=""
 for run in 1 2 3; do
-  out="$("$EXE" --offscreen --size 1280x800 --bench-frames 300)"
+  out="$("$EXE" --offscreen --local-sim --memory --size 1280x800 --bench-frames 300)"
   p50=$(awk '$1 == "ui.frame_ms_p50" { print $2 }' <<<"$out")
   p99=$(awk '$1 == "ui.frame_ms_p99" { print $2 }' <<<"$out")
   if [ -z "$best50" ] || awk -v a="$p50" -v b="$best50" 'BEGIN { exit !(a < b) }'; then

@@ -10,7 +10,7 @@ function(exotune_add_test)
   gtest_discover_tests(${T_NAME} PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 60)
 endfunction()
 
-foreach(area arch controller design replay device storage ui app link)
+foreach(area arch controller design replay device storage ui app link e2e)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt AND NOT area IN_LIST EXOTUNE_SKIP_PARTS)
     add_subdirectory(${area})
   endif()

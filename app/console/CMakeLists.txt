@@ -16,10 +16,23 @@ target_compile_options(exotune_console_core PRIVATE ${EXOTUNE_WARNINGS})
 target_compile_definitions(exotune_console_core PRIVATE
   EXOTUNE_VERSION="${EXOTUNE_VERSION_STRING}")
 
+# The device source over the network (DDS). Its own target: the console core, and the
+# views under it, do not depend on DDS.
+if(TARGET exotune_link)
+  add_library(exotune_console_link STATIC link_device_source.cpp)
+  target_include_directories(exotune_console_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(exotune_console_link PUBLIC exotune_console_core exotune::link)
+  target_compile_options(exotune_console_link PRIVATE ${EXOTUNE_WARNINGS})
+endif()
+
 if(TARGET exotune_ui_offscreen AND TARGET exotune_ui_desktop)
   add_executable(exotune main.cpp)
   target_link_libraries(exotune PRIVATE exotune_console_core exotune::params_io
     exotune_ui_offscreen exotune_ui_desktop CLI11::CLI11)
+  if(TARGET exotune_console_link)
+    target_link_libraries(exotune PRIVATE exotune_console_link)
+    target_compile_definitions(exotune PRIVATE EXOTUNE_HAVE_LINK=1)
+  endif()
   target_compile_options(exotune PRIVATE ${EXOTUNE_WARNINGS})
   target_compile_definitions(exotune PRIVATE EXOTUNE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endif()

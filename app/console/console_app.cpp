@@ -159,6 +159,13 @@ void ConsoleApp::Update(double now_s) {
   if (!scratch_.empty()) model_.now_s = scratch_.back().t_s;
 
   auto& d = model_.device;
+  // Devices come and go on the network: refresh the list once a second.
+  if (now_s - last_discover_s_ >= 1.0 || now_s < last_discover_s_) {
+    last_discover_s_ = now_s;
+    d.discovered = device_.Discover();
+    d.source_label = device_.Label();
+    d.simulated = device_.simulated();
+  }
   d.state = model_.device.selected_id.empty() ? ui::DeviceState::kDisconnected : st.state;
   d.fault = st.fault;
   d.limit = st.limit;
@@ -174,14 +181,21 @@ void ConsoleApp::Update(double now_s) {
     if (st.fault != Fault::kNone) {
       auto_ramp_.Cancel();
       EventDetail d;
-      if (st.fault == Fault::kEstop) {
+      // A stop this console pressed is already recorded (as an e-stop from the console):
+      // the device latching it is that stop's confirmation, recorded as the fault it
+      // latched. A stop nobody here pressed (the device's button, another console) is an
+      // e-stop from the device.
+      const bool ours = st.fault == Fault::kEstop && model_.now_s - estop_pressed_s_ < 5.0;
+      if (st.fault == Fault::kEstop && !ours) {
         d.estop = EventDetail::EstopSource::kDevice;
       } else {
         d.fault = EventDetail::Fault{static_cast<std::uint16_t>(st.fault), false};
       }
-      Event(st.fault == Fault::kEstop ? "estop" : "fault",
-            std::string(st.fault == Fault::kEstop ? "Stopped: torque ramped to zero" : "Fault: ") +
-                (st.fault == Fault::kEstop ? "" : std::string(controller::ToString(st.fault))),
+      Event(st.fault == Fault::kEstop && !ours ? "estop" : "fault",
+            st.fault == Fault::kEstop
+                ? std::string(ours ? "Stop confirmed by the device: torque ramped to zero"
+                                   : "Stopped at the device: torque ramped to zero")
+                : "Fault: " + std::string(controller::ToString(st.fault)),
             LogEntry::Level::kFault, std::move(d));
     } else {
       EventDetail d;
@@ -360,6 +374,7 @@ void ConsoleApp::Handle(const ui::Intent& intent) {
           auto_ramp_.Cancel();
           EventDetail d;
           d.estop = EventDetail::EstopSource::kConsole;
+          estop_pressed_s_ = m.now_s;
           Event("estop", "STOP pressed", LogEntry::Level::kFault, std::move(d));
         } else if constexpr (std::is_same_v<T, in::ClearFault>) {
           DeviceCommand c;
@@ -369,6 +384,8 @@ void ConsoleApp::Handle(const ui::Intent& intent) {
         } else if constexpr (std::is_same_v<T, in::SelectDevice>) {
           if (device_.Select(x.id)) {
             m.device.selected_id = x.id;
+            m.device.source_label = device_.Label();
+            m.device.simulated = device_.simulated();
             Event("device", "Connected to " + x.id + " (" + device_.Label() + ")",
                   LogEntry::Level::kInfo);
           } else {
@@ -498,6 +515,7 @@ void ConsoleApp::LoadParticipant(const std::string& code) {
     DeviceCommand c;
     c.kind = DeviceCommand::Kind::kSetBodyMass;
     c.body_mass_kg = part.participants[i].body_mass_kg;
+    c.participant_code = code;
     Send(c);
     Event("participant", "Participant " + code + " selected", LogEntry::Level::kInfo);
     if (!part.versions.empty() && part.versions.back().params != model_.params.applied) {
@@ -542,8 +560,8 @@ void ConsoleApp::OnAck(const CommandAck& ack) {
       model_.AddMarker(model_.now_s, ui::TraceMarker::Kind::kParamChange,
                        "v" + std::to_string(version));
       EventDetail d;
-      d.ack = EventDetail::Ack{ack.request_id, EventDetail::AckResult::kAccepted, {},
-                               model_.now_s - apply_->sent_s};
+      d.ack = EventDetail::Ack{
+          ack.request_id, EventDetail::AckResult::kAccepted, {}, model_.now_s - apply_->sent_s};
       Event("ack", "Device applied v" + std::to_string(version), LogEntry::Level::kChange,
             std::move(d));
     } else {

@@ -111,7 +111,8 @@ class ConsoleApp {
   std::optional<InFlight> apply_;
   controller::ParamSet preview_draft_, preview_applied_;
   bool preview_valid_ = false;
-  double last_status_s_ = 0.0, last_poll_s_ = 0.0;
+  double last_status_s_ = 0.0, last_poll_s_ = 0.0, last_discover_s_ = 0.0;
+  double estop_pressed_s_ = -1e9;  // when this console last pressed STOP
   controller::Fault last_fault_ = controller::Fault::kNone;
   int last_strides_[2] = {0, 0};
   double last_stride_s_ = -1e9;

@@ -1,10 +1,11 @@
 // Where the console's device data comes from, and where its commands go.
 //
-// One interface so the source can be swapped: today a LocalSimSource (a Controller in
-// this process, fed with normative kinematics, clearly labelled "local simulation");
-// with issue 5's link library, a DDS client talking to `exotune-controller` (its
-// telemetry, status and acks arrive asynchronously, which this interface already
-// assumes: Send returns at once, the answer comes through a later Poll).
+// One interface, two sources: LinkDeviceSource (link_device_source.hpp), the DDS client
+// talking to `exotune-controller` on the network, which is what a clinician uses; and
+// LocalSimSource, a Controller in this process fed with normative kinematics, clearly
+// labelled "local simulation", for deterministic screenshot tests. Telemetry, status
+// and acks arrive asynchronously: Send returns at once, the answer comes through a
+// later Poll.
 #pragma once
 
 #include <cstdint>
@@ -48,6 +49,7 @@ struct DeviceCommand {
   controller::ParamSet params;                // kSetParams
   int version = 0;                            // kSetParams: profile version it becomes
   double body_mass_kg = 70.0;                 // kSetBodyMass
+  std::string participant_code;               // kSetBodyMass: whose mass it is
 };
 
 struct CommandAck {

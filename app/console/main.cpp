@@ -1,12 +1,19 @@
 // exotune: the clinician's console (issue 7).
 //
-//   exotune [console] [--offscreen] [--size WxH] [--script FILE] [--screenshots DIR]
+//   exotune [console] [--device ID] [--domain N] [--pki DIR] [--local-sim]
+//           [--offscreen] [--size WxH] [--script FILE] [--screenshots DIR]
 //           [--data DIR] [--frames N] [--duration S] [--font-scale F]
 //           [--bench-frames N]
 //
+// Device: over the DDS link (app/link) by default, to the devices on --domain, secured
+// with the identity "console" of --pki; --device ID connects to that one as soon as it
+// is discovered. --local-sim: the law in this process instead (LocalSimSource), for
+// deterministic screenshots; it is labelled LOCAL SIMULATION on screen.
+//
 // Desktop (default): a GLFW window. --offscreen: OSMesa, no display needed; with a
-// script it runs the script and exits 0 (or 1 with the failing line); frames advance
-// device time by a fixed 1/60 s so a run gives the same pixels every time.
+// script it runs the script and exits 0 (or 1 with the failing line). With --local-sim
+// frames advance device time by a fixed 1/60 s, so a run gives the same pixels every
+// time; over the link frames are paced at 60 Hz of real time.
 // --bench-frames N: offscreen, every panel open, 60 s of telemetry in a 60 s window;
 // prints ui.frame_ms_p50 and ui.frame_ms_p99 over N frames.
 //
@@ -33,6 +40,7 @@
 #include <iostream>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "backend.hpp"
@@ -40,6 +48,9 @@
 #include "local_sim_source.hpp"
 #include "record_store.hpp"
 #include "storage_record_store.hpp"
+#ifdef EXOTUNE_HAVE_LINK
+#include "link_device_source.hpp"
+#endif
 
 namespace {
 
@@ -58,7 +69,50 @@ struct Options {
   double duration_s = 0.0;
   float font_scale = 1.0f;
   int bench_frames = 0;
+  bool local_sim = false;
+  std::string device_id, pki;
+  unsigned domain = 0;
+  double wait_s = 10.0;
 };
+
+// The device source the options ask for; nullptr with *err when it cannot be made.
+std::unique_ptr<console::DeviceSource> MakeDeviceSource(
+    const Options& o, const std::vector<controller::NormativeActivity>& normative,
+    std::string* err) {
+  if (o.local_sim || o.bench_frames > 0)
+    return std::make_unique<console::LocalSimSource>(normative);
+#ifdef EXOTUNE_HAVE_LINK
+  console::LinkDeviceSource::Options lo;
+  lo.client.link.domain_id = o.domain;
+  if (!o.pki.empty()) {
+    lo.client.link.security = link::SecurityFiles::FromPkiDir(o.pki, "console");
+  } else {
+    std::cerr << "exotune: no --pki: the link runs WITHOUT DDS Security (development only)\n";
+  }
+  try {
+    auto src = std::make_unique<console::LinkDeviceSource>(lo);
+    if (!o.device_id.empty()) {
+      std::cerr << "exotune: waiting up to " << o.wait_s << " s for device " << o.device_id
+                << " on DDS domain " << o.domain << "...\n";
+      if (!src->WaitForDevice(o.device_id,
+                              std::chrono::milliseconds(static_cast<long>(o.wait_s * 1000.0)))) {
+        *err = "device " + o.device_id + " not found on DDS domain " + std::to_string(o.domain) +
+               " (is exotune-controller running with --device-id " + o.device_id +
+               ", the same --domain and a PKI of the same CA?)";
+        return nullptr;
+      }
+    }
+    return src;
+  } catch (const std::exception& e) {
+    *err = std::string("the DDS link: ") + e.what();
+    return nullptr;
+  }
+#else
+  (void)err;
+  std::cerr << "exotune: built without the DDS link: using the local simulation\n";
+  return std::make_unique<console::LocalSimSource>(normative);
+#endif
+}
 
 std::string DefaultDataDir() {
   if (const char* env = std::getenv("EXOTUNE_ROOT")) return std::string(env) + "/assets/normative";
@@ -129,10 +183,22 @@ int Run(const Options& o) {
   backend->RebuildFontTexture();
   backend->SetClearColor(ui::kBackgroundRgb[0], ui::kBackgroundRgb[1], ui::kBackgroundRgb[2]);
 
-  console::LocalSimSource device(normative);
+  std::unique_ptr<console::DeviceSource> device = MakeDeviceSource(o, normative, &err);
+  if (!device) {
+    std::cerr << "exotune: " << err << "\n";
+    return 1;
+  }
+  // Local simulation offscreen: a fixed step per frame (deterministic pixels). Over the
+  // link, time is the device's and frames follow the wall clock.
+  const bool fixed_step = offscreen && (o.local_sim || o.bench_frames > 0);
   std::unique_ptr<console::RecordStore> records = MakeRecordStore(o);
   console::RecordStore& store = *records;
-  console::ConsoleApp app(device, store, normative);
+  console::ConsoleApp app(*device, store, normative);
+  if (!o.device_id.empty() && app.model().device.selected_id != o.device_id) {
+    ui::UiIntents pick;
+    pick.Push(ui::intent::SelectDevice{o.device_id});
+    app.Execute(pick);
+  }
   app.view().font_scale = scale;
 
   ui::WidgetRegistry registry;
@@ -194,9 +260,14 @@ int Run(const Options& o) {
   int frame = 0;
   int exit_code = 0;
   ui::UiIntents intents;
+  auto next_frame = t_start;
   for (;;) {
+    if (offscreen && !fixed_step && o.bench_frames == 0) {
+      next_frame += std::chrono::microseconds(16667);
+      std::this_thread::sleep_until(next_frame);
+    }
     const auto t0 = std::chrono::steady_clock::now();
-    if (offscreen) {
+    if (fixed_step || o.bench_frames > 0) {
       device_t += kFrameDt_s;
     } else {
       device_t = std::chrono::duration<double>(t0 - t_start).count();
@@ -300,6 +371,14 @@ int main(int argc, char** argv) {
                  "Folder for session exports (default: exports/ next to the database)");
   cli.add_option("--bench-frames", o.bench_frames,
                  "Benchmark: offscreen, N frames, print ui.frame_ms_p50/p99");
+  cli.add_flag("--local-sim", o.local_sim,
+               "Run the law in this process instead of connecting to a device");
+  cli.add_option("--device", o.device_id, "Connect to this device id over the DDS link");
+  cli.add_option("--domain", o.domain, "DDS domain of the link (0-230)")->check(CLI::Range(0, 230));
+  cli.add_option("--pki", o.pki,
+                 "DDS Security files (app/link/make-dev-pki.sh layout; identity 'console')");
+  cli.add_option("--wait", o.wait_s, "With --device: how long to wait for it [s]")
+      ->capture_default_str();
   std::reverse(args.begin(), args.end());
   try {
     cli.parse(args);

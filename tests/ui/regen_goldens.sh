@@ -10,5 +10,5 @@ BIN="${1:-$ROOT/build/release/bin}"
 mkdir -p "$ROOT/assets/golden"
 for s in "$ROOT"/tests/ui/scripts/*.txt; do
   echo "[golden] $(basename "$s")"
-  "$BIN/exotune" --offscreen --memory --size 1280x800 --script "$s" --screenshots "$ROOT/assets/golden"
+  "$BIN/exotune" --offscreen --local-sim --memory --size 1280x800 --script "$s" --screenshots "$ROOT/assets/golden"
 done

@@ -5,7 +5,7 @@
 set -uo pipefail
 EXE="$1"; COMPARE="$2"; SCRIPT="$3"; GOLDEN="$4"; OUT="$5"
 rm -rf "$OUT"; mkdir -p "$OUT"
-"$EXE" --offscreen --memory --size 1280x800 --script "$SCRIPT" --screenshots "$OUT" || {
+"$EXE" --offscreen --local-sim --memory --size 1280x800 --script "$SCRIPT" --screenshots "$OUT" || {
   echo "script failed: $SCRIPT" >&2; exit 1; }
 status=0; n=0
 for png in "$OUT"/*.png; do

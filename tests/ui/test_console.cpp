@@ -182,9 +182,29 @@ TEST(Console, EveryChangeIsAnEventOfTheSession) {
   const auto events = r.store.Events(1);
   std::vector<std::string> kinds;
   for (const auto& e : events) kinds.push_back(e.kind);
+  // The press is the e-stop (from the console); the device latching it is its
+  // confirmation, recorded as the fault it latched: one stop, one e-stop event.
   const std::vector<std::string> expected = {"session", "loa",   "loa",    "note",
-                                             "estop",   "estop", "session"};
+                                             "estop",   "fault", "session"};
   EXPECT_EQ(kinds, expected);
+}
+
+TEST(Console, AStopNobodyHerePressedIsAnEStopFromTheDevice) {
+  Rig r;
+  r.Do(in::CreateParticipant{"P03", 80.0, 1.8});
+  r.Do(in::StartSession{});
+  r.Do(in::StartAssistance{});
+  r.Run(0.2);
+  r.Do(in::InjectSimFault{controller::Fault::kEstop});  // the device's own stop button
+  r.Run(0.3);
+  const auto events = r.store.Events(1);
+  int estops = 0;
+  for (const auto& e : events)
+    if (e.kind == "estop") {
+      ++estops;
+      EXPECT_NE(e.text.find("at the device"), std::string::npos) << e.text;
+    }
+  EXPECT_EQ(estops, 1);
 }
 
 }  // namespace

@@ -1,0 +1,16 @@
+# The end-to-end session (issue 7): exotune-controller --sim and the console as separate
+# processes over the secured DDS link, a real SQLite file; then the records and the
+# device's command log are checked (e2e_check.cpp).
+if(NOT TARGET exotune OR NOT TARGET exotune-controller OR NOT TARGET exotune_console_link
+   OR NOT TARGET exotune_storage)
+  return()
+endif()
+add_executable(exotune_e2e_check e2e_check.cpp)
+target_link_libraries(exotune_e2e_check PRIVATE exotune::storage exotune::controller
+  nlohmann_json::nlohmann_json CLI11::CLI11)
+target_compile_options(exotune_e2e_check PRIVATE ${EXOTUNE_WARNINGS})
+add_test(NAME e2e.session
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e_session.sh $<TARGET_FILE_DIR:exotune>
+          ${CMAKE_BINARY_DIR}/link-pki ${CMAKE_CURRENT_BINARY_DIR}/session 170)
+set_tests_properties(e2e.session PROPERTIES LABELS "integration;e2e" TIMEOUT 300
+  FIXTURES_REQUIRED link_pki RUN_SERIAL TRUE)
