@@ -53,6 +53,12 @@ void AddCommonOptions(CLI::App& app, FitSetup& s) {
   app.add_option("--sign-weight", s.terms.sign, "coefficient of the sign-mismatch term")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1000.0));
+  app.add_option("--magnitude-weight", s.terms.magnitude,
+                 "coefficient of the magnitude term (not in the paper): the law's RMS torque "
+                 "at LoA 1 against the biological moment's on level walking (fit; fit-sts has no "
+                 "reference); 0 = off")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1000.0));
   app.add_option("--static-weight", s.terms.static_torque,
                  "coefficient of the static-torque term (torque at zero kinematics)")
       ->capture_default_str()

@@ -177,6 +177,21 @@ void ApplyBoundsFile(std::vector<design::FreeParam>* free, const std::string& bo
   }
 }
 
+std::vector<bool> MagnitudeReference(const LoadedData& data, FitTarget target) {
+  std::vector<bool> ref;
+  for (const auto& a : data.activities) {
+    // fit-sts has none: its torque term alone sets the sit-to-stand spring's magnitude
+    // (RMS 0.98 of the estimated moment), and anchoring it with the 22 N·m clamp binding
+    // at the fit's LoA drove sts.k to 2.7 N·m/kg/rad to make up for the clamp.
+    ref.push_back(!a.synthetic && target == FitTarget::kGait && IsLevelWalking(a));
+  }
+  return ref;
+}
+
+bool IsLevelWalking(const ctl::NormativeActivity& a) {
+  return a.kind == ctl::ActivityKind::kGait && a.name.find("walk") != std::string::npos;
+}
+
 ctl::EvalOptions FitEvalOptions() {
   ctl::EvalOptions o;
   o.strides = 4;
@@ -220,6 +235,7 @@ FitRun PrepareFit(const FitSetup& s) {
   run.problem.start = design::ValuesOf(run.problem.free, start_set);
   run.problem.activities = run.data.activities;
   run.problem.weights = run.weights;
+  run.problem.magnitude_reference = MagnitudeReference(run.data, s.target);
   run.problem.terms = s.terms;
   run.problem.eval = FitEvalOptions();
   design::CheckProblem(run.problem);
@@ -232,6 +248,17 @@ void RunPreparedFit(FitRun* run, const design::OptimizerSettings& settings) {
   run->results = ctl::Evaluate(run->fit.params, run->data.activities, ReportEvalOptions());
   run->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
+
+namespace {
+nlohmann::json MagnitudeReferenceNames(const FitRun& run) {
+  nlohmann::json names = nlohmann::json::array();
+  const auto& ref = run.problem.magnitude_reference;
+  for (std::size_t i = 0; i < run.data.activities.size() && i < ref.size(); ++i) {
+    if (ref[i] && run.weights[i] > 0.0) names.push_back(run.data.activities[i].name);
+  }
+  return names;
+}
+}  // namespace
 
 nlohmann::json Provenance(const FitRun& run, const FitSetup& s, const std::string& tool) {
   namespace j = nlohmann;
@@ -266,9 +293,17 @@ nlohmann::json Provenance(const FitRun& run, const FitSetup& s, const std::strin
        "J = c_torque*sum_a w_a*sum_b(tau_b/LoA - m_b)^2/sum_b m_b^2"
        " + c_sign*sum_a w_a*sum_b max(0, -(tau_b/LoA)*m_b)/sum_b m_b^2"
        " + c_power*sum_a w_a*(1 - SIM_power_a)"
-       " + c_static*sum_sides(tau_basis(zero kinematics)/s0)^2;"
-       " weights normalised to sum 1; tau_b = commanded torque per kg at the evaluation LoA,"
-       " so the law's own torque tau_b/LoA tracks the full biological moment m_b"},
+       " + c_magnitude*sum_{a in R} w'_a*ln(rms_b(tau_b/LoA)/rms_b(m_b))^2"
+       " + c_static*sum_sides(tau(zero kinematics)/s0)^2;"
+       " weights normalised to sum 1 (w' over R); tau_b = commanded torque per kg at the"
+       " evaluation LoA, so the law's own torque tau_b/LoA (the torque at LoA 1) tracks the"
+       " full biological moment m_b; R = the magnitude reference activities"},
+      {"magnitude_term",
+       "not in the paper: anchors the law's one common gain (the torque is linear in the"
+       " stiffnesses) so that at LoA 1 it delivers the full biological moment of R; without"
+       " it stair ascent and the static term pulled the gain to ~1/3 of the walking moment"},
+      {"magnitude_reference", MagnitudeReferenceNames(run)},
+      {"static_at", t.static_at_basis ? "basis layer" : "law output tau_act"},
       {"power_term",
        "not in the paper: added after DESIGN.md section 4 (torque least squares alone "
        "reached a walking power SIM of ~0.78 on this data)"},
@@ -276,6 +311,7 @@ nlohmann::json Provenance(const FitRun& run, const FitSetup& s, const std::strin
        {{"c_torque", t.torque},
         {"c_sign", t.sign},
         {"c_power", t.power},
+        {"c_magnitude", t.magnitude},
         {"c_static", t.static_torque},
         {"s0_Nm_per_kg", t.static_scale_Nm_per_kg}}},
       {"value",
@@ -283,6 +319,7 @@ nlohmann::json Provenance(const FitRun& run, const FitSetup& s, const std::strin
         {"torque", v.torque},
         {"sign", v.sign},
         {"power", v.power},
+        {"magnitude", v.magnitude},
         {"static", v.static_torque}}},
       {"value_at_start", run.fit.start_objective.total}};
   const auto& o = s.optimizer;
@@ -362,9 +399,13 @@ void PrintFitReport(const FitRun& run, const FitSetup& s, const char* title) {
   }
   std::printf(
       "\nobjective: paper terms (torque tracking of the full moment by the law's own "
-      "torque = commanded/LoA, sign mismatch, static torque)%s\n",
+      "torque = commanded/LoA, sign mismatch, static torque)%s%s\n",
       run.problem.terms.power > 0.0
           ? " + a power-match term (1 - power SIM; not in the paper, DESIGN.md section 4)"
+          : "",
+      run.problem.terms.magnitude > 0.0
+          ? " + a magnitude term (the law's RMS torque at LoA 1 = the biological moment's on "
+            "the reference activities; not in the paper)"
           : "");
   std::printf("fitted:");
   for (std::size_t i = 0; i < run.problem.free.size(); ++i) {
@@ -387,8 +428,11 @@ void PrintFitReport(const FitRun& run, const FitSetup& s, const char* title) {
           a.name.c_str(), a.seam_closed_rad * kRadToDeg);
   }
   const auto& v = run.fit.objective;
-  std::printf("\nobjective %.6g (torque %.4g, sign %.4g, power %.4g, static %.4g; at start %.6g)\n",
-              v.total, v.torque, v.sign, v.power, v.static_torque, run.fit.start_objective.total);
+  std::printf(
+      "\nobjective %.6g (torque %.4g, sign %.4g, power %.4g, magnitude %.4g, static %.4g; at "
+      "start %.6g)\n",
+      v.total, v.torque, v.sign, v.power, v.magnitude, v.static_torque,
+      run.fit.start_objective.total);
   std::printf("%s, %d starts, %d evaluations, polish: %s, wall %.2f s\n",
               design::OptimizerName().c_str(), s.optimizer.starts, run.fit.evaluations,
               run.fit.polish_stop.c_str(), run.wall_s);

@@ -46,6 +46,12 @@ double DefaultWeight(const controller::NormativeActivity& a, FitTarget target);
 std::vector<double> Weights(const LoadedData& data, FitTarget target,
                             const std::string& weights_file);
 
+// Level walking: a cyclic gait activity whose file stem names walking (not stairs).
+bool IsLevelWalking(const controller::NormativeActivity& a);
+// The activities whose biological magnitude the law must deliver at LoA 1 (the
+// objective's magnitude term): level walking for the gait fit, none for fit-sts.
+std::vector<bool> MagnitudeReference(const LoadedData& data, FitTarget target);
+
 // Bounds from the table, narrowed by a JSON file {"gait.w_ext": [min, max], ...}
 // (names of free parameters: tied pairs without .left/.right).
 void ApplyBoundsFile(std::vector<design::FreeParam>* free, const std::string& bounds_file);

@@ -13,6 +13,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <exotune/controller/evaluator.hpp>
@@ -130,4 +131,48 @@ TEST(DefaultProfile, MeetsItsMeasuredSimFloors) {
     }
     EXPECT_LE(r.sim_power, 1.0) << r.name;
   }
+}
+
+// The designed set has the biological magnitude: at LoA 1 the law delivers the full
+// normative hip moment of level walking (the fit's magnitude term, FIT.md). Measured at
+// LoA 0.3 and divided by it, so that the 22 N·m clamp (which binds at LoA 1 on fast
+// walking and stairs) does not hide the law's own magnitude. The first fitted profile
+// gave 28-36 % of the walking moment (6.8 N·m peak extension at LoA 1 for 70 kg, natural
+// walking, against 24.6 N·m biological), so the console's auto-ramp to 22 N·m could
+// never get there.
+TEST(DefaultProfile, DeliversTheBiologicalMomentOfLevelWalkingAtFullAssistance) {
+  const auto p = exotune::io::ReadParamFile(kShipped).params;
+  const auto data =
+      exotune::io::ReadNormativeDir(std::string(EXOTUNE_SOURCE_DIR) + "/assets/normative");
+  ctl::EvalOptions o;  // 70 kg, 250 Hz, filters in the loop
+  o.loa = 0.3;
+  int walking = 0;
+  for (const auto& a : data) {
+    if (a.kind != ctl::ActivityKind::kGait || a.name.find("walk") == std::string::npos) continue;
+    ++walking;
+    const auto r = ctl::EvaluateActivity(p, a, o);
+    double tt = 0.0, mm = 0.0, peak_m = 0.0;
+    for (std::size_t b = 0; b < r.bio_moment_Nm_per_kg.size(); ++b) {
+      const double m = r.bio_moment_Nm_per_kg[b];
+      if (!std::isfinite(m)) continue;
+      const double tau = r.exo_torque_Nm_per_kg[b] / o.loa;
+      tt += tau * tau;
+      mm += m * m;
+      peak_m = std::max(peak_m, -m);
+    }
+    // RMS within 15 % of the biological moment's, at every walking speed.
+    const double rms_ratio = std::sqrt(tt / mm);
+    EXPECT_GT(rms_ratio, 0.85) << a.name;
+    EXPECT_LT(rms_ratio, 1.15) << a.name;
+    if (a.name.find("walk_natural") == std::string::npos) continue;
+    // Natural walking, 70 kg: the peak extension torque at LoA 1 is at least 70 % of the
+    // biological peak extension moment (0.351 N·m/kg, 24.6 N·m, so at least 17.2 N·m).
+    const double floor_Nm = 0.7 * peak_m * o.body_mass_kg;
+    EXPECT_GE(r.peak_extension_Nm / o.loa, floor_Nm);
+    // And straight at LoA 1, clamp and slew limit in the loop, as the console sees it.
+    ctl::EvalOptions full;
+    full.loa = 1.0;
+    EXPECT_GE(ctl::EvaluateActivity(p, a, full).peak_extension_Nm, floor_Nm);
+  }
+  EXPECT_EQ(walking, 5);
 }

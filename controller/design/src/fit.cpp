@@ -243,6 +243,10 @@ void CheckProblem(const FitProblem& pr) {
     sum += w;
   }
   if (!(sum > 0.0)) throw FitInputError("every activity has weight 0: nothing to fit");
+  if (!pr.magnitude_reference.empty() && pr.magnitude_reference.size() != pr.activities.size())
+    throw FitInputError(std::to_string(pr.magnitude_reference.size()) +
+                        " magnitude-reference flags for " + std::to_string(pr.activities.size()) +
+                        " activities");
   const auto v = ctl::ValidateSet(WithValues(pr.free, pr.start, pr.base));
   if (!v.ok())
     throw FitInputError("the start set is invalid: '" + std::string(ctl::Spec(v.id).name) +
@@ -253,13 +257,25 @@ Objective::Objective(const FitProblem& problem) : problem_(problem) {
   CheckProblem(problem_);
   double sum = 0.0;
   for (double w : problem_.weights) sum += w;
-  prepared_.resize(problem_.activities.size());
-  weight_.resize(problem_.activities.size());
-  for (std::size_t a = 0; a < problem_.activities.size(); ++a) {
+  const std::size_t n = problem_.activities.size();
+  prepared_.resize(n);
+  weight_.resize(n);
+  magnitude_weight_.assign(n, 0.0);
+  double ref_sum = 0.0;
+  for (std::size_t a = 0; a < n; ++a) {
     weight_[a] = problem_.weights[a] / sum;
     if (weight_[a] > 0.0)
       prepared_[a] = ctl::PrepareActivity(problem_.activities[a], problem_.eval);
+    const bool ref = problem_.magnitude_reference.empty()
+                         ? problem_.activities[a].kind == ctl::ActivityKind::kGait
+                         : problem_.magnitude_reference[a];
+    if (ref && weight_[a] > 0.0) {
+      magnitude_weight_[a] = weight_[a];
+      ref_sum += weight_[a];
+    }
   }
+  for (double& w : magnitude_weight_) w = ref_sum > 0.0 ? w / ref_sum : 0.0;
+  anchored_ = ref_sum > 0.0 && problem_.terms.magnitude > 0.0;
 }
 
 ObjectiveValue Objective::AtValues(const std::vector<double>& x) const {
@@ -273,25 +289,41 @@ ObjectiveValue Objective::At(const ctl::ParamSet& p) const {
   for (std::size_t a = 0; a < prepared_.size(); ++a) {
     if (weight_[a] <= 0.0) continue;
     const ctl::ActivityResult r = ctl::EvaluatePrepared(p, prepared_[a], problem_.eval);
-    double err = 0.0, sign = 0.0, norm = 0.0;
+    double err = 0.0, sign = 0.0, norm = 0.0, tau_sq = 0.0, tau_m = 0.0;
     for (std::size_t b = 0; b < r.bio_moment_Nm_per_kg.size(); ++b) {
       const double m = r.bio_moment_Nm_per_kg[b];
       const double tau = r.exo_torque_Nm_per_kg[b] / loa;
       if (!std::isfinite(m)) continue;  // no moment here (seated part of sit-to-stand)
-      if (!std::isfinite(tau)) return {nan, nan, nan, nan, nan};
+      if (!std::isfinite(tau)) return {nan, nan, nan, nan, nan, nan};
       err += (tau - m) * (tau - m);
+      tau_sq += tau * tau;
+      tau_m += tau * m;
       sign += std::max(0.0, -tau * m);
       norm += m * m;
     }
-    if (!(norm > 0.0)) return {nan, nan, nan, nan, nan};
-    v.torque += weight_[a] * err / norm;
+    if (!(norm > 0.0)) return {nan, nan, nan, nan, nan, nan};
+    if (magnitude_weight_[a] > 0.0) {
+      // RMS of the law's own torque over the RMS of the moment, on the same bins; a
+      // law that gives nothing costs as much as one 1000 times too weak. (The peak
+      // extension ratio instead, the protocol's own measure, fitted worse: fast walking
+      // 0.81-0.82 power SIM; app/design/FIT.md.)
+      const double ratio = std::max(std::sqrt(tau_sq / norm), 1e-3);
+      v.magnitude += magnitude_weight_[a] * std::log(ratio) * std::log(ratio);
+    }
+    // With the gain anchored on the reference activities, the others' torque error is
+    // taken at their best scale, 1 - SIM_torque^2: their magnitude is what the one gain
+    // gives them, so only their shape is theirs to fit.
+    const bool shape_only = anchored_ && magnitude_weight_[a] <= 0.0;
+    const double e =
+        shape_only ? (tau_sq > 0.0 ? 1.0 - tau_m * tau_m / (tau_sq * norm) : 1.0) : err / norm;
+    v.torque += weight_[a] * e;
     v.sign += weight_[a] * sign / norm;
     v.power += weight_[a] * (1.0 - r.sim_power);
   }
   v.static_torque = StaticTerm(p, problem_.terms, problem_.eval.rate_hz);
   const auto& t = problem_.terms;
-  v.total =
-      t.torque * v.torque + t.sign * v.sign + t.power * v.power + t.static_torque * v.static_torque;
+  v.total = t.torque * v.torque + t.sign * v.sign + t.power * v.power + t.magnitude * v.magnitude +
+            t.static_torque * v.static_torque;
   return v;
 }
 

@@ -15,12 +15,26 @@
 //   power   P_a = 1 - cos(exo power, biological power)   (the paper's Table I SIM)
 //           NOT in the paper: DESIGN.md section 4 measured that torque least squares
 //           alone reaches a walking power SIM of only ~0.78 on this data.
+//   magnitude  M = sum_{a in R} w'_a ln(|tau/LoA|_a / |m|_a)^2, over the magnitude
+//           reference activities R (level walking for the gait fit, none for fit-sts;
+//           w' their weights normalised over R), |.| the RMS over the bins. With R
+//           set, the other activities' torque error is taken at their best scale,
+//           1 - SIM_torque^2: the one gain is anchored on R, their shape is theirs.
+//           NOT in the paper. One common gain scales the whole gait torque (it is
+//           linear in k_ext and k_flex), and without this term that gain is pulled
+//           below the biological magnitude: stair ascent (5 of the 10.25 default
+//           weight) gets about twice walking's torque per unit of moment from the
+//           linear springs at its 67 deg of flexion, and the static term is quadratic
+//           in the gain. The fitted law then gave 28-36 % of the walking moment at
+//           LoA 1 (7-11 N·m peak extension for 70 kg). M anchors the gain so that at
+//           LoA 1 the law delivers the full biological moment of level walking
+//           (DESIGN.md section 4: the law's torque matches the biological moment).
 // plus, once, the static term Z = sum_sides (tau(0) / s0)^2: the law's torque per kg
 // with every angle and velocity zero (quiet standing in the calibrated posture), after
 // the filters and the blend settle; quiet standing must be quiet. tau is the law's
 // output tau_act by default, or the basis layer (ObjectiveTerms::static_at_basis).
 //   J = c_torque * sum_a w_a E_a + c_sign * sum_a w_a S_a + c_power * sum_a w_a P_a
-//       + c_static * Z.
+//       + c_magnitude * M + c_static * Z.
 //
 // Optimiser: NLopt (the library Debian ships), LN_BOBYQA (bounded, derivative-free,
 // quadratic models) in coordinates normalised to [0, 1] per parameter; multi-start
@@ -79,7 +93,13 @@ struct ObjectiveTerms {
   // 10: with 1, the torque term dominates and walking power SIM stays near 0.82; with
   // 10, it reaches 0.92-0.975 at a small cost in torque tracking (app/design/FIT.md).
   double power = 10.0;
-  double static_torque = 1.0;
+  // 10: keeps the walking RMS within a few per cent of the biological one (a 10 %
+  // shortfall costs 0.11) against the pull of stair ascent and the static term.
+  double magnitude = 10.0;
+  // 0.3: the term is quadratic in the absolute torque, so at the full walking magnitude
+  // 1 costs 0.01-0.03 of walking power SIM for 0.17 N·m less standing torque at LoA 1
+  // (70 kg: 0.92 against 1.09 N·m; app/design/FIT.md).
+  double static_torque = 0.3;
   // s0: a standing torque of 0.03 N·m/kg (0.6 N·m at LoA 0.3 for 70 kg) costs 1.
   double static_scale_Nm_per_kg = 0.03;
   // Where the static torque is taken: the law's output tau_act (after the gait/STS
@@ -93,13 +113,18 @@ struct ObjectiveValue {
   double torque = 0.0;  // sum_a w_a E_a (weights normalised to sum 1)
   double sign = 0.0;
   double power = 0.0;
+  double magnitude = 0.0;      // M
   double static_torque = 0.0;  // Z
 };
 
 struct FitProblem {
   std::vector<controller::NormativeActivity> activities;
   std::vector<double> weights;  // one per activity, >= 0; 0 leaves it out of the objective
-  controller::ParamSet base;    // everything not fitted
+  // One per activity: whose magnitude the law must deliver at LoA 1 (the magnitude
+  // term). Empty: every activity of kind kGait with a weight > 0. Only those with a
+  // weight > 0 count; none at all leaves the magnitude term at 0.
+  std::vector<bool> magnitude_reference;
+  controller::ParamSet base;  // everything not fitted
   std::vector<FreeParam> free;
   std::vector<double> start;  // one per free parameter, within its bounds
   ObjectiveTerms terms;
@@ -110,7 +135,7 @@ struct OptimizerSettings {
   int starts = 12;                // the start point + (starts - 1) seeded random points
   int max_evals_per_start = 400;  // exploration budget of each start
   double explore_ftol_rel = 1e-4;
-  int polish_max_evals = 1500;  // the best start is polished until it converges
+  int polish_max_evals = 3000;  // the best start is polished until it converges
   double polish_ftol_rel = 1e-7;
   double polish_xtol_abs = 1e-6;  // in normalised coordinates (share of the bound range)
   std::uint64_t seed = 1;
@@ -149,6 +174,8 @@ class Objective {
   FitProblem problem_;
   std::vector<controller::PreparedActivity> prepared_;  // empty where the weight is 0
   std::vector<double> weight_;                          // normalised
+  std::vector<double> magnitude_weight_;                // normalised over the magnitude references
+  bool anchored_ = false;                               // a magnitude term with a reference is on
 };
 
 // Throws FitInputError naming the cause: no free parameter, bounds outside the
