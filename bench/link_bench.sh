@@ -23,6 +23,8 @@ HERE="$(cd "$(dirname "$0")" && pwd)"
 DEV="$BIN/exotune_link_test_device"
 CLI="$BIN/exotune_link_test_client"
 for x in "$DEV" "$CLI"; do [ -x "$x" ] || { echo "link_bench: $x not built" >&2; exit 1; }; done
+# On loopback (the goals are loopback figures; and nothing goes onto the network).
+export CYCLONEDDS_URI="${CYCLONEDDS_URI:-<General><Interfaces><NetworkInterface name='lo'/></Interfaces></General>}"
 WORK="$(mktemp -d "${TMPDIR:-/tmp}/exotune-link-bench.XXXXXX")"
 DEV_PID=""
 cleanup() { [ -n "$DEV_PID" ] && kill "$DEV_PID" 2>/dev/null; wait 2>/dev/null; rm -rf "$WORK"; }

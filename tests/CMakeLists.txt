@@ -10,6 +10,12 @@ function(exotune_add_test)
   gtest_discover_tests(${T_NAME} PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 60)
 endfunction()
 
+# DDS in tests stays on loopback: Cyclone would otherwise pick eth0 and multicast its
+# discovery onto the machine's network. Tests that make their own network namespaces
+# (tests/link netns) do not use this.
+set(EXOTUNE_DDS_LOOPBACK_ENV
+  "CYCLONEDDS_URI=<General><Interfaces><NetworkInterface name='lo'/></Interfaces></General>")
+
 foreach(area arch controller design replay device storage ui app link e2e)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt AND NOT area IN_LIST EXOTUNE_SKIP_PARTS)
     add_subdirectory(${area})

@@ -13,4 +13,4 @@ add_test(NAME e2e.session
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e_session.sh $<TARGET_FILE_DIR:exotune>
           ${CMAKE_BINARY_DIR}/link-pki ${CMAKE_CURRENT_BINARY_DIR}/session 170)
 set_tests_properties(e2e.session PROPERTIES LABELS "integration;e2e" TIMEOUT 300
-  FIXTURES_REQUIRED link_pki RUN_SERIAL TRUE)
+  FIXTURES_REQUIRED link_pki RUN_SERIAL TRUE ENVIRONMENT "${EXOTUNE_DDS_LOOPBACK_ENV}")

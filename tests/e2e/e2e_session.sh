@@ -14,6 +14,12 @@ set -uo pipefail
 BIN="$1"; PKI="$2"; OUT="$3"; DOMAIN="$4"
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 ROOT="$HERE/../.."
+# DDS stays on loopback in tests (tests/CMakeLists.txt sets this for ctest).
+case "${CYCLONEDDS_URI:-}" in
+  *"name='lo'"*) ;;
+  *) echo "e2e: CYCLONEDDS_URI does not pin DDS to lo; refusing to talk on the network" >&2
+     exit 1 ;;
+esac
 rm -rf "$OUT"; mkdir -p "$OUT"
 DEV_PID=""
 cleanup() { [ -n "$DEV_PID" ] && kill -9 "$DEV_PID" 2>/dev/null; wait 2>/dev/null; }

@@ -36,7 +36,9 @@ target_compile_options(exotune_test_link_process PRIVATE ${EXOTUNE_WARNINGS})
 target_compile_definitions(exotune_test_link_process PRIVATE ${_link_defs})
 add_dependencies(exotune_test_link_process exotune_link_test_device exotune_link_test_client)
 gtest_discover_tests(exotune_test_link_process TEST_PREFIX "link."
-  PROPERTIES LABELS integration FIXTURES_REQUIRED link_pki TIMEOUT 120 DISCOVERY_TIMEOUT 60)
+  DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS integration FIXTURES_REQUIRED link_pki TIMEOUT 120
+  ENVIRONMENT "${EXOTUNE_DDS_LOOPBACK_ENV}")
 
 # Network namespaces: each case its own ctest test; exit code 77 (no netns: not root, no
 # ip(8), no veth) is reported as SKIPPED, never as passed.
