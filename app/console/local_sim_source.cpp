@@ -43,8 +43,10 @@ ControllerInput Mix(const ControllerInput& a, const ControllerInput& b, double w
 
 }  // namespace
 
-LocalSimSource::LocalSimSource(const std::vector<controller::NormativeActivity>& activities)
+LocalSimSource::LocalSimSource(const std::vector<controller::NormativeActivity>& activities,
+                               const controller::ParamSet& params)
     : law_(kRateHz) {
+  law_.SetParams(params);
   const struct {
     const char* label;
     const char* key;

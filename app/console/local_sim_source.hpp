@@ -21,7 +21,9 @@ class LocalSimSource final : public DeviceSource {
  public:
   // `activities`: normative activities; those named walk_natural, stair_ascent,
   // stair_descent, sit_to_stand and stand_to_sit make the scenarios offered.
-  explicit LocalSimSource(const std::vector<controller::NormativeActivity>& activities);
+  // `params`: the set the simulated device starts with (the designed default profile).
+  explicit LocalSimSource(const std::vector<controller::NormativeActivity>& activities,
+                          const controller::ParamSet& params = controller::ParamSet::Defaults());
 
   std::vector<ui::DeviceInfo> Discover() override;
   bool Select(const std::string& id) override;

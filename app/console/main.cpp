@@ -33,6 +33,7 @@
 #include <cstdio>
 #include <ctime>
 #include <exotune/io/normative_csv.hpp>
+#include <exotune/io/param_file.hpp>
 #include <exotune/ui/automation.hpp>
 #include <exotune/ui/theme.hpp>
 #include <exotune/ui/views.hpp>
@@ -70,17 +71,41 @@ struct Options {
   float font_scale = 1.0f;
   int bench_frames = 0;
   bool local_sim = false;
+  std::string params;  // --local-sim: the set the simulated device starts with
   std::string device_id, pki;
   unsigned domain = 0;
   double wait_s = 10.0;
 };
 
+// The designed default profile (issue 3): what the local simulation starts from.
+std::string DefaultProfilePath() {
+  if (const char* env = std::getenv("EXOTUNE_ROOT"))
+    return std::string(env) + "/assets/profiles/default.json";
+#ifdef EXOTUNE_SOURCE_DIR
+  return std::string(EXOTUNE_SOURCE_DIR) + "/assets/profiles/default.json";
+#else
+  return "assets/profiles/default.json";
+#endif
+}
+
 // The device source the options ask for; nullptr with *err when it cannot be made.
 std::unique_ptr<console::DeviceSource> MakeDeviceSource(
     const Options& o, const std::vector<controller::NormativeActivity>& normative,
     std::string* err) {
-  if (o.local_sim || o.bench_frames > 0)
-    return std::make_unique<console::LocalSimSource>(normative);
+  if (o.local_sim || o.bench_frames > 0) {
+    std::string path = o.params;
+    if (path.empty()) path = DefaultProfilePath();
+    controller::ParamSet p = controller::ParamSet::Defaults();
+    if (path != "table") {
+      try {
+        p = io::ReadParamFile(path).params;
+      } catch (const std::exception& e) {
+        *err = e.what();
+        return nullptr;
+      }
+    }
+    return std::make_unique<console::LocalSimSource>(normative, p);
+  }
 #ifdef EXOTUNE_HAVE_LINK
   console::LinkDeviceSource::Options lo;
   lo.client.link.domain_id = o.domain;
@@ -373,6 +398,9 @@ int main(int argc, char** argv) {
                  "Benchmark: offscreen, N frames, print ui.frame_ms_p50/p99");
   cli.add_flag("--local-sim", o.local_sim,
                "Run the law in this process instead of connecting to a device");
+  cli.add_option("--params", o.params,
+                 "With --local-sim: parameter file it starts from (default: "
+                 "assets/profiles/default.json; 'table' for the table's defaults)");
   cli.add_option("--device", o.device_id, "Connect to this device id over the DDS link");
   cli.add_option("--domain", o.domain, "DDS domain of the link (0-230)")->check(CLI::Range(0, 230));
   cli.add_option("--pki", o.pki,

@@ -142,7 +142,9 @@ int RunDaemon(int argc, char** argv) {
   app.add_option("--duration", duration_s, "run this long [s], then exit cleanly");
   app.add_option("--stats-json", stats_json, "write loop statistics here at exit");
   app.add_option("--record-inputs", record, "record the law's inputs (replay log format)");
-  app.add_option("--params", params_file, "parameter file (default: the table's defaults)");
+  app.add_option("--params", params_file,
+                 "parameter file (default: assets/profiles/default.json, the Phase-1 design; "
+                 "'table' for the parameter table's defaults)");
   app.add_option("--mass", mass_kg, "participant body mass [kg]");
   app.add_option("--participant", participant, "participant code");
   app.add_option("--profile", profile_name, "AK80-9 firmware profile");
@@ -200,7 +202,10 @@ int RunDaemon(int argc, char** argv) {
   cfg.participant_code = participant;
   cfg.autostart = start;
   cfg.autostart_loa = loa;
-  if (!params_file.empty()) {
+  // The device starts from the designed profile (issue 3), unless told otherwise.
+  if (params_file.empty())
+    params_file = std::string(EXOTUNE_SOURCE_DIR) + "/assets/profiles/default.json";
+  if (params_file != "table") {
     try {
       cfg.params = io::ReadParamFile(params_file).params;
     } catch (const std::exception& e) {

@@ -180,11 +180,14 @@ TEST(Daemon, RecordedInputsReplayBitForBit) {
     }
     EXPECT_GT(max_tau, 2.0) << "the log has real assistance in it";
     EXPECT_GE(invalid_left, 2) << "the dropout is in the log";
-    const auto rep = exotune::test::Run({kDesign, "replay", "--input", dir + "/prefix.csv", "--out",
-                                         dir + "/out.csv", "--loa", "0.5", "--mass", "70",
-                                         // The loop's real jitter: steps up to 2 periods
-                                         // (the law uses the recorded dt_s anyway).
-                                         "--rate-tolerance", "1", "--check-recorded"});
+    // The daemon ran the designed default profile (its default): replay that one.
+    const auto rep = exotune::test::Run(
+        {kDesign, "replay", "--params",
+         std::string(EXOTUNE_SOURCE_DIR) + "/assets/profiles/default.json", "--input",
+         dir + "/prefix.csv", "--out", dir + "/out.csv", "--loa", "0.5", "--mass", "70",
+         // The loop's real jitter: steps up to 2 periods
+         // (the law uses the recorded dt_s anyway).
+         "--rate-tolerance", "1", "--check-recorded"});
     EXPECT_EQ(rep.status, 0) << rep.err;
     EXPECT_NE(rep.err.find("reproduced"), std::string::npos) << rep.err;
     proved = true;
