@@ -154,6 +154,10 @@ int RunDaemon(int argc, char** argv) {
   app.add_flag("--commands", commands, "read commands from stdin (see README)");
   app.add_option("--status-every", status_every, "print a status line every S seconds");
   app.add_option("--cpu", cpu, "pin the loop thread to this CPU");
+  double overrun_fault_ms = 20.0;
+  app.add_option("--overrun-fault-ms", overrun_fault_ms,
+                 "a tick this late latches the overrun fault [ms] (default 20)")
+      ->check(CLI::Range(4.0, 2000.0));
   std::string device_id, pki, command_log;
   unsigned domain = 0;
 #ifdef EXOTUNE_HAVE_LINK
@@ -202,6 +206,7 @@ int RunDaemon(int argc, char** argv) {
   cfg.participant_code = participant;
   cfg.autostart = start;
   cfg.autostart_loa = loa;
+  cfg.overrun_fault_s = overrun_fault_ms * 1e-3;
   // The device starts from the designed profile (issue 3), unless told otherwise.
   if (params_file.empty())
     params_file = std::string(EXOTUNE_SOURCE_DIR) + "/assets/profiles/default.json";

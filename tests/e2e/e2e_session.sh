@@ -4,7 +4,9 @@
 #   e2e_session.sh BIN_DIR PKI_DIR OUT_DIR DOMAIN
 #
 # 1. exotune-controller --sim walks (walk.scenario) and serves the secured DDS link, with
-#    its command log (every ack it sent, JSON lines).
+#    its command log (every ack it sent, JSON lines). It tolerates loop stalls up to
+#    500 ms (a VM stalls ~100 ms now and then; app/demo.sh says more): this test is
+#    about the session, the overrun fault has its own tests.
 # 2. The console, offscreen, connects to it and runs session.txt against a fresh SQLite
 #    file: create participant, start session, auto-ramp to a torque target, two
 #    parameter edits with feedback, apply, apply, revert, e-stop, release, end session.
@@ -27,7 +29,7 @@ trap cleanup EXIT
 
 "$BIN/exotune-controller" --sim --scenario "$HERE/walk.scenario" \
   --normative "$ROOT/assets/normative" --device-id e2e-exo --domain "$DOMAIN" --pki "$PKI" \
-  --participant unset --command-log "$OUT/device-commands.jsonl" \
+  --participant unset --overrun-fault-ms 500 --command-log "$OUT/device-commands.jsonl" \
   --stats-json "$OUT/device-stats.json" >"$OUT/device.out" 2>"$OUT/device.err" &
 DEV_PID=$!
 
