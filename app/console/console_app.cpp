@@ -175,6 +175,17 @@ void ConsoleApp::Update(double now_s) {
   d.status_age_s =
       d.state == ui::DeviceState::kDisconnected ? 0.0 : std::max(0.0, model_.now_s - st.t_s);
   d.sim_activity = device_.SimActivity();
+  // A calibration this device ran to its end (the local simulation needs none).
+  if (d.calibration == ui::DeviceView::Calibration::kRunning && st.calibration != d.calibration &&
+      d.state != ui::DeviceState::kDisconnected) {
+    using C = ui::DeviceView::Calibration;
+    if (st.calibration == C::kDone)
+      Event("device", "IMUs calibrated: " + st.calibration_text, LogEntry::Level::kInfo);
+    else if (st.calibration == C::kRefused)
+      Event("device", "IMU calibration refused: " + st.calibration_text, LogEntry::Level::kWarning);
+  }
+  d.calibration = st.calibration;
+  d.calibration_text = st.calibration_text;
   d.sim_activities = device_.SimActivities();
 
   if (st.fault != last_fault_) {
@@ -394,6 +405,12 @@ void ConsoleApp::Handle(const ui::Intent& intent) {
         } else if constexpr (std::is_same_v<T, in::SetSimActivity>) {
           device_.SetSimActivity(x.name);
           Event("sim", "Simulated activity: " + x.name, LogEntry::Level::kInfo);
+        } else if constexpr (std::is_same_v<T, in::CalibrateImus>) {
+          DeviceCommand c;
+          c.kind = DeviceCommand::Kind::kCalibrate;
+          Send(c);
+          Event("device", "IMU calibration requested: the participant stands still",
+                LogEntry::Level::kInfo);
         } else if constexpr (std::is_same_v<T, in::InjectSimFault>) {
           device_.InjectFault(x.fault);
         } else if constexpr (std::is_same_v<T, in::StartAssistance>) {
@@ -650,6 +667,7 @@ std::optional<double> ConsoleApp::Query(std::string_view n) const {
   if (n == "strides_right") return R.strides;
   if (n == "state") return static_cast<double>(m.device.state);
   if (n == "fault") return static_cast<double>(m.device.fault);
+  if (n == "calibration") return static_cast<double>(m.device.calibration);
   if (n == "draft_changes") return m.params.DraftChanges();
   if (n == "applied_version") return m.params.applied_version;
   if (n == "apply_state") return static_cast<double>(m.params.apply.state);

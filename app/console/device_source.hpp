@@ -31,6 +31,8 @@ struct DeviceStatus {
   double loop_hz = 0.0;
   std::uint64_t overruns = 0;
   double t_s = 0.0;  // device time of this status
+  ui::DeviceView::Calibration calibration = ui::DeviceView::Calibration::kNone;
+  std::string calibration_text;
 };
 
 struct DeviceCommand {
@@ -42,6 +44,7 @@ struct DeviceCommand {
     kSetLoa,
     kSetParams,  // validated whole and applied whole at a tick boundary, or not at all
     kSetBodyMass,
+    kCalibrate,  // quiet-standing IMU calibration (refused while assisting)
   };
   Kind kind = Kind::kStart;
   std::uint64_t request_id = 0;

@@ -137,6 +137,9 @@ CommandAck LinkDeviceSource::Execute(const Job& job) {
       cmd.schema_hash = controller::kSchemaHash;
       cmd.values = link::ToNamedValues(c.params);
       break;
+    case K::kCalibrate:
+      cmd.kind = link::CommandKind::kCalibrate;
+      break;
     case K::kSetBodyMass:
       cmd.kind = link::CommandKind::kSetParticipant;
       cmd.participant_code = c.participant_code.empty() ? "unset" : c.participant_code;
@@ -307,6 +310,16 @@ void LinkDeviceSource::Poll(double /*now_s*/, std::vector<ui::TelemetrySample>* 
   }
   st.loop_hz = d->alive ? loop_hz_ : 0.0;
   st.overruns = d->status.overruns;
+  st.calibration =
+      static_cast<ui::DeviceView::Calibration>(std::min<int>(d->status.calibration, 3));
+  st.calibration_text = d->status.calibration_text.str();
+  if (st.calibration == ui::DeviceView::Calibration::kDone) {
+    char b[96];
+    std::snprintf(b, sizeof b, "; offsets L %.1f°, R %.1f°, torso %.1f°",
+                  d->status.imu_offset_rad[0] * 57.29578, d->status.imu_offset_rad[1] * 57.29578,
+                  d->status.imu_offset_rad[2] * 57.29578);
+    st.calibration_text += b;
+  }
   st.t_s = d->status.t_sample_us ? DeviceTime(d->status.t_sample_us) : 0.0;
   if (!d->alive) {
     // The UI shows the loss; the last values stay for reference.

@@ -179,6 +179,10 @@ CommandAck LocalSimSource::Execute(const DeviceCommand& cmd) {
       applied_version_ = cmd.version;
       break;
     }
+    case K::kCalibrate:
+      if (running_ || law_.loa() > 0.0) return refuse("assisting: stop first, then stand still");
+      ack.reason = "local simulation: its inputs need no calibration";
+      break;
     case K::kSetBodyMass:
       if (!law_.SetBodyMass(cmd.body_mass_kg)) return refuse("body mass outside 20-250 kg");
       break;
@@ -246,6 +250,8 @@ void LocalSimSource::Poll(double now_s, std::vector<ui::TelemetrySample>* teleme
   st.body_mass_kg = law_.body_mass_kg();
   st.firmware = "AK80-9 (simulated), MIT frames";
   st.loop_hz = kRateHz;
+  st.calibration = ui::DeviceView::Calibration::kDone;
+  st.calibration_text = "local simulation: the normative inputs are calibrated";
   st.t_s = t_s_;
   if (st.fault == Fault::kEstop)
     st.state = ui::DeviceState::kEstop;

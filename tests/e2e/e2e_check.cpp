@@ -58,6 +58,7 @@ int main(int argc, char** argv) {
     if (a["kind"] == "set_params" && a["result"] != "rejected")
       device_versions.push_back(a["params_version"].get<std::uint64_t>());
   Check(count("set_participant", true) >= 1, "device: the participant was set");
+  Check(count("calibrate", true) == 1, "device: the IMUs calibrated once");
   Check(count("start", true) == 1, "device: assistance started once");
   Check(count("set_loa", true) >= 1, "device: LoA targets accepted (the auto-ramp)");
   Check(count("set_params", true) == 3, "device: 3 parameter sets applied (apply, apply, revert)");

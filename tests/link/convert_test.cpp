@@ -121,6 +121,9 @@ TEST(Convert, AckAndStatusRoundTrip) {
   s.console_present = true;
   s.controlling_console.Set("console-x");
   s.last_request_id = 99;
+  s.calibration = 2;
+  s.calibration_text.Set("offsets measured over 3.0 s");
+  s.imu_offset_rad = {0.05f, -0.08f, 0.01f};
   exotune_msgs_Status sm{};
   detail::ToMsg("exo", s, &sm);
   DeviceStatus t;
@@ -132,6 +135,9 @@ TEST(Convert, AckAndStatusRoundTrip) {
   EXPECT_EQ(t.controlling_console.view(), "console-x");
   EXPECT_TRUE(t.console_present);
   EXPECT_EQ(t.last_request_id, 99u);
+  EXPECT_EQ(t.calibration, 2);
+  EXPECT_EQ(t.calibration_text.view(), "offsets measured over 3.0 s");
+  EXPECT_EQ(t.imu_offset_rad, s.imu_offset_rad);
 }
 
 TEST(Convert, LongStringsAreTruncatedToTheirBound) {

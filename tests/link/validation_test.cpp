@@ -223,6 +223,15 @@ TEST(ValidateState, EstopStopAndClearAreAcceptedInEveryState) {
   }
 }
 
+TEST(ValidateState, CalibrationIsRefusedWhileAssistingOrNotReady) {
+  EXPECT_TRUE(ValidateCommand(Simple(CommandKind::kCalibrate), Idle()).accepted());
+  EXPECT_EQ(ValidateCommand(Simple(CommandKind::kCalibrate), Assisting()).reason,
+            Reason::kRefusedWhileAssisting);
+  DeviceView view = Idle();
+  view.state = DeviceState::kInit;
+  EXPECT_EQ(ValidateCommand(Simple(CommandKind::kCalibrate), view).reason, Reason::kNotReady);
+}
+
 TEST(ValidateCommand, UnknownKindAndMissingConsoleIdAreRefused) {
   Command c = Simple(static_cast<CommandKind>(42));
   EXPECT_EQ(ValidateCommand(c, Idle()).reason, Reason::kUnknownKind);

@@ -70,6 +70,27 @@ void DrawDeviceBar(const ConsoleModel& m, ViewState& vs, UiIntents& out) {
       ImGui::AlignTextToFramePadding();
       ColoredText(color::kOk, "No faults");
     }
+    // IMU calibration: standing still, assistance off.
+    if (d.state != DeviceState::kDisconnected) {
+      using C = DeviceView::Calibration;
+      ImGui::SameLine(0, 14);
+      ImGui::AlignTextToFramePadding();
+      const char* what = d.calibration == C::kDone      ? "IMUs calibrated"
+                         : d.calibration == C::kRunning ? "Calibrating: stand still..."
+                         : d.calibration == C::kRefused ? "Calibration refused"
+                                                        : "IMUs not calibrated";
+      ColoredText(d.calibration == C::kDone      ? color::kOk
+                  : d.calibration == C::kRefused ? color::kFault
+                                                 : color::kWarn,
+                  what);
+      if (ImGui::IsItemHovered() && !d.calibration_text.empty())
+        ImGui::SetTooltip("%s", d.calibration_text.c_str());
+      ImGui::SameLine();
+      const bool can = d.state == DeviceState::kIdle && d.calibration != C::kRunning;
+      if (!can) ImGui::BeginDisabled();
+      if (Button("Calibrate")) out.Push(intent::CalibrateImus{});
+      if (!can) ImGui::EndDisabled();
+    }
     // Line 2: firmware, loop, link, source.
     ImGui::AlignTextToFramePadding();
     ImGui::TextDisabled("Firmware");

@@ -76,6 +76,9 @@ link::LoopVerdict RuntimeLinkSink::Apply(const link::LoopCommand& c) {
     case link::CommandKind::kClearFault:
       r = rt_->ClearFault();
       break;
+    case link::CommandKind::kCalibrate:
+      r = rt_->Calibrate();
+      break;
     case link::CommandKind::kEstop:
       rt_->EStop();
       r.accepted = true;
@@ -166,6 +169,9 @@ link::DeviceStatus ToLinkStatus(const RuntimeStatus& s) {
   d.ticks = s.ticks;
   d.overruns = s.overruns;
   d.jitter_max_us = float(s.max_late_us);
+  d.calibration = static_cast<std::uint8_t>(s.calibration);
+  d.calibration_text.Set(s.calibration_text);
+  for (std::size_t i = 0; i < 3; ++i) d.imu_offset_rad[i] = float(s.imu[i].offset_rad);
   return d;
 }
 

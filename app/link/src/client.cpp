@@ -444,6 +444,9 @@ Outcome LinkClient::Estop(const std::string& dev, ms t) {
 Outcome LinkClient::ClearFault(const std::string& dev, ms t) {
   return SendAndWait(Basic(dev, CommandKind::kClearFault), t);
 }
+Outcome LinkClient::Calibrate(const std::string& dev, ms t) {
+  return SendAndWait(Basic(dev, CommandKind::kCalibrate), t);
+}
 Outcome LinkClient::SetLoa(const std::string& dev, double target, double rate, ms t) {
   Command c = Basic(dev, CommandKind::kSetLoa);
   c.loa_target = target;

@@ -75,6 +75,11 @@ void ToMsg(const std::string& device_id, const DeviceStatus& s, exotune_msgs_Sta
   m->commands_accepted = s.commands_accepted;
   m->commands_rejected = s.commands_rejected;
   m->last_request_id = s.last_request_id;
+  m->calibration = s.calibration;
+  CopyString(m->calibration_text, s.calibration_text.view());
+  m->imu_offset_left_rad = s.imu_offset_rad[0];
+  m->imu_offset_right_rad = s.imu_offset_rad[1];
+  m->imu_offset_torso_rad = s.imu_offset_rad[2];
 }
 
 void FromMsg(const exotune_msgs_Status& m, DeviceStatus* s) {
@@ -102,6 +107,9 @@ void FromMsg(const exotune_msgs_Status& m, DeviceStatus* s) {
   s->commands_accepted = m.commands_accepted;
   s->commands_rejected = m.commands_rejected;
   s->last_request_id = m.last_request_id;
+  s->calibration = m.calibration;
+  s->calibration_text.Set(m.calibration_text);
+  s->imu_offset_rad = {m.imu_offset_left_rad, m.imu_offset_right_rad, m.imu_offset_torso_rad};
 }
 
 namespace {

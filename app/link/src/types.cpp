@@ -34,6 +34,8 @@ std::string_view ToString(CommandKind k) {
       return "estop";
     case CommandKind::kClearFault:
       return "clear_fault";
+    case CommandKind::kCalibrate:
+      return "calibrate";
   }
   return "unknown";
 }

@@ -213,6 +213,14 @@ Verdict ValidateCommand(const Command& c, const DeviceView& view) {
     case CommandKind::kClearFault:
       v.text = faulted ? "fault cleared; assistance restarts from LoA 0" : "no fault latched";
       return v;
+    case CommandKind::kCalibrate:
+      if (assisting)
+        return Reject(Reason::kRefusedWhileAssisting,
+                      "calibration needs the participant standing still, assistance off");
+      if (view.state == DeviceState::kInit)
+        return Reject(Reason::kNotReady, "device not ready (starting up)");
+      v.text = "calibrating: the participant stands still";
+      return v;
   }
   return Reject(Reason::kUnknownKind,
                 "unknown command kind " + std::to_string(static_cast<int>(c.kind)));
@@ -306,6 +314,7 @@ LoopVerdict ApplyToController(const LoopCommand& cmd, DeviceState state, control
     case CommandKind::kStart:
     case CommandKind::kStop:
     case CommandKind::kEstop:
+    case CommandKind::kCalibrate:  // a bare Controller has no IMUs: nothing to do
       return v;
   }
   v.accepted = false;

@@ -23,7 +23,8 @@ struct SelectDevice {
 struct SetSimActivity {  // local simulation only
   std::string name;
 };
-struct InjectSimFault {  // local simulation only: show what a fault looks like
+struct CalibrateImus {};  // quiet-standing calibration: the participant stands still
+struct InjectSimFault {   // local simulation only: show what a fault looks like
   controller::Fault fault = controller::Fault::kImuStaleLeft;
 };
 // Assistance.
@@ -74,13 +75,14 @@ struct SetFontScale {
 };
 }  // namespace intent
 
-using Intent = std::variant<intent::EStop, intent::ClearFault, intent::SelectDevice,
-                            intent::SetSimActivity, intent::InjectSimFault, intent::StartAssistance,
-                            intent::StopAssistance, intent::SetLoaTarget, intent::StartAutoRamp,
-                            intent::CancelAutoRamp, intent::SetDraftParam, intent::DiscardDraft,
-                            intent::ApplyDraft, intent::RevertToVersion, intent::SelectParticipant,
-                            intent::CreateParticipant, intent::StartSession, intent::EndSession,
-                            intent::AddNote, intent::ExportSession, intent::SetFontScale>;
+using Intent =
+    std::variant<intent::EStop, intent::ClearFault, intent::SelectDevice, intent::SetSimActivity,
+                 intent::InjectSimFault, intent::CalibrateImus, intent::StartAssistance,
+                 intent::StopAssistance, intent::SetLoaTarget, intent::StartAutoRamp,
+                 intent::CancelAutoRamp, intent::SetDraftParam, intent::DiscardDraft,
+                 intent::ApplyDraft, intent::RevertToVersion, intent::SelectParticipant,
+                 intent::CreateParticipant, intent::StartSession, intent::EndSession,
+                 intent::AddNote, intent::ExportSession, intent::SetFontScale>;
 
 struct UiIntents {
   std::vector<Intent> items;

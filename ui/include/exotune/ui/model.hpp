@@ -160,6 +160,10 @@ struct DeviceView {
   double loop_hz = 0.0;
   std::uint64_t overruns = 0;
   double status_age_s = 0.0;  // time since the last status: a stale link shows
+  // The quiet-standing IMU calibration of the device (numbers as on the link).
+  enum class Calibration : std::uint8_t { kNone, kRunning, kDone, kRefused };
+  Calibration calibration = Calibration::kNone;
+  std::string calibration_text;  // what the device did, or why it refused
   // Local simulation only: the activity being played, and the ones available.
   std::string sim_activity;
   std::vector<std::string> sim_activities;

@@ -129,6 +129,9 @@ class LinkClient {
   Outcome Stop(const std::string& dev, ms timeout = ms(1000));
   Outcome Estop(const std::string& dev, ms timeout = ms(1000));
   Outcome ClearFault(const std::string& dev, ms timeout = ms(1000));
+  // Quiet-standing IMU calibration (the participant stands still; refused while
+  // assisting). Its result comes in the status (calibration, imu_offset_rad).
+  Outcome Calibrate(const std::string& dev, ms timeout = ms(1000));
   Outcome SetLoa(const std::string& dev, double target, double rate_per_s, ms timeout = ms(1000));
   Outcome SetParticipant(const std::string& dev, const std::string& code, double body_mass_kg,
                          ms timeout = ms(1000));

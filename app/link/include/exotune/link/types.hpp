@@ -59,6 +59,7 @@ enum class CommandKind : std::uint8_t {
   kStop = 5,
   kEstop = 6,  // accepted in every state, never queued behind other commands
   kClearFault = 7,
+  kCalibrate = 8,  // quiet-standing IMU calibration; refused while assisting
 };
 std::string_view ToString(CommandKind k);
 
@@ -198,6 +199,10 @@ struct DeviceStatus {
   FixedString<kConsoleIdMax> controlling_console;
   std::uint64_t telemetry_dropped = 0, commands_accepted = 0, commands_rejected = 0;
   std::uint64_t last_request_id = 0;
+  // The quiet-standing IMU calibration (IDL kCalib*) and the offsets in use.
+  std::uint8_t calibration = 0;  // 0 none, 1 running, 2 done, 3 refused
+  FixedString<63> calibration_text;
+  std::array<float, 3> imu_offset_rad{};  // left thigh, right thigh, torso
 };
 
 // The applied parameter set (IDL: AppliedParams), as the console sees it.

@@ -69,6 +69,7 @@ struct Verdict {
 //     > 0, clamped to output.loa_rate_max; refused while a fault is latched.
 //   kStart: refused while a fault is latched or before the device is ready.
 //   kStop, kEstop, kClearFault: accepted in every state.
+//   kCalibrate: refused while assisting or before the device is ready.
 Verdict ValidateCommand(const Command& c, const DeviceView& view);
 
 // Builds a whole ParamSet from names and values (every table entry exactly once, each
