@@ -47,7 +47,7 @@ echo "== the simulated exoskeleton: exotune-controller --sim as device $DEVICE (
 # (measured here: wake latency max 102 ms under SCHED_FIFO on an idle VM), and a real
 # device rightly latches that as a fault at 20 ms. The simulated device of the demo
 # drives no motors, so it tolerates such stalls and the demo runs through.
-dev_args=(--sim --device-id "$DEVICE" --domain "$DOMAIN" --pki "$PKI" --overrun-fault-ms 500
+dev_args=(--sim --scenario "$ROOT/assets/scripts/demo_tour.scenario" --device-id "$DEVICE" --domain "$DOMAIN" --pki "$PKI" --overrun-fault-ms 500
   --command-log "$DATA_HOME/demo-device-commands.jsonl")
 # A background job of a script ignores SIGINT; the daemon is stopped with SIGTERM.
 "$BIN/exotune-controller" "${dev_args[@]}" >"$DATA_HOME/demo-device.log" 2>&1 &
