@@ -156,6 +156,13 @@ void ConsoleApp::Update(double now_s) {
   device_.Poll(now_s, &scratch_, &st, &acks_);
   last_poll_s_ = now_s;
   for (const auto& s : scratch_) model_.AddTelemetry(s);
+  if (session_ != 0 && !scratch_.empty()) {
+    try {
+      store_.AddTelemetry(session_, scratch_, st.fault);
+    } catch (const std::exception& e) {
+      model_.participant.store_error = std::string("Telemetry not saved: ") + e.what();
+    }
+  }
   if (!scratch_.empty()) model_.now_s = scratch_.back().t_s;
 
   auto& d = model_.device;

@@ -14,7 +14,9 @@
 #pragma once
 
 #include <cstdint>
+#include <exotune/controller/fault.hpp>
 #include <exotune/controller/params.hpp>
+#include <exotune/ui/model.hpp>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -112,6 +114,14 @@ class RecordStore {
   virtual void EndSession(int session, double t_s) = 0;
   virtual void AddEvent(int session, const EventRecord& e) = 0;
   virtual std::vector<EventRecord> Events(int session) = 0;
+  // The session's telemetry as it arrives (every tick, both sides), with the fault
+  // latched at the time. The memory store keeps none (the live traces hold 2 minutes).
+  virtual void AddTelemetry(int session, const std::vector<ui::TelemetrySample>& samples,
+                            controller::Fault fault) {
+    (void)session;
+    (void)samples;
+    (void)fault;
+  }
   // Export a session's events (and telemetry, if any) for analysis. Throws
   // std::runtime_error when the store cannot (the memory store has nothing on disk).
   virtual ExportResult ExportSession(int session) {

@@ -260,6 +260,33 @@ void StorageRecordStore::AddEvent(int session, const EventRecord& e) {
   }
 }
 
+void StorageRecordStore::AddTelemetry(int session, const std::vector<ui::TelemetrySample>& samples,
+                                      controller::Fault fault) {
+  if (samples.empty()) return;
+  auto& w = Writer(session);
+  using C = ui::Channel;
+  for (const auto& u : samples) {
+    st::TelemetrySample s;
+    s.t_us = WallUs(u.t_s);
+    for (std::size_t i = 0; i < 2; ++i) {
+      const bool l = i == 0;
+      auto& d = s.side[i];
+      d.hip_rad = u[l ? C::kHipLeft : C::kHipRight];
+      d.hip_vel_rad_s = u[l ? C::kVelLeft : C::kVelRight];
+      d.tau_cmd_Nm = u[l ? C::kTauCmdLeft : C::kTauCmdRight];
+      d.tau_meas_Nm = u[l ? C::kTauMeasLeft : C::kTauMeasRight];
+      d.power_W = u[l ? C::kPowLeft : C::kPowRight];
+      d.alpha = u[l ? C::kAlphaLeft : C::kAlphaRight];
+    }
+    s.beta = u[C::kBeta];
+    s.loa = u[C::kLoa];
+    s.fault = static_cast<std::uint16_t>(fault);
+    s.heel_strike = static_cast<std::uint8_t>((u.heel_strike[0] ? st::kHeelStrikeLeft : 0) |
+                                              (u.heel_strike[1] ? st::kHeelStrikeRight : 0));
+    w.Record(s);
+  }
+}
+
 std::vector<EventRecord> StorageRecordStore::Events(int session) {
   if (auto it = writers_.find(session); it != writers_.end()) it->second->Flush();
   std::vector<EventRecord> out;

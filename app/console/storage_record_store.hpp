@@ -87,6 +87,10 @@ class StorageRecordStore final : public RecordStore {
   int StartSession(const std::string& code, double t_s, const SessionStart& start) override;
   void EndSession(int session, double t_s) override;
   void AddEvent(int session, const EventRecord& e) override;
+  // Recorded in chunks of 1 s through the session's SessionWriter; times on the same
+  // wall-clock anchor as the events, so an export lines them up.
+  void AddTelemetry(int session, const std::vector<ui::TelemetrySample>& samples,
+                    controller::Fault fault) override;
   std::vector<EventRecord> Events(int session) override;
   ExportResult ExportSession(int session) override;
 

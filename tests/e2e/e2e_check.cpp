@@ -6,6 +6,7 @@
 //
 // Prints one line per check; exit 0 when all hold, 1 otherwise.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <exotune/controller/params.hpp>
@@ -130,6 +131,27 @@ int main(int argc, char** argv) {
   Check(estops == 1, "events: one e-stop (got " + std::to_string(estops) + ")");
   Check(estops == count("estop", true), "events and device agree on the e-stop");
   Check(loa >= 2, "events: LoA changes (start, auto-ramp) (got " + std::to_string(loa) + ")");
+  // The session's telemetry is recorded (250 Hz, both sides): at least the seconds of
+  // the auto-ramp, in order.
+  std::int64_t samples = 0;
+  std::vector<storage::TelemetrySample> tel;
+  for (const auto& r : s.ListRecordings(se.id)) {
+    samples += r.sample_count;
+    s.ReadRecording(r.id, [&](std::span<const storage::TelemetrySample> chunk) {
+      tel.insert(tel.end(), chunk.begin(), chunk.end());
+    });
+  }
+  Check(samples >= 250 * 5,
+        "telemetry recorded: " + std::to_string(samples) + " samples (>= 5 s at 250 Hz)");
+  bool ordered = !tel.empty();
+  double peak = 0.0;
+  for (std::size_t i = 0; i < tel.size(); ++i) {
+    if (i && tel[i].t_us <= tel[i - 1].t_us) ordered = false;
+    peak = std::max(peak, -static_cast<double>(tel[i].side[0].tau_cmd_Nm));
+  }
+  Check(ordered, "recorded samples are in time order");
+  Check(peak >= 10.0, "the recording holds the auto-ramp's torque (peak extension " +
+                          std::to_string(peak) + " N·m)");
   std::printf("%d failure(s)\n", failures);
   return failures ? 1 : 0;
 }
