@@ -313,8 +313,48 @@ void ConsoleApp::Record(std::string kind, std::string text, EventDetail detail) 
   }
 }
 
-void ConsoleApp::Export() {
-  const int session = session_ != 0 ? session_ : last_session_;
+void ConsoleApp::RefreshSessions() {
+  auto& rv = model_.review;
+  rv.sessions.clear();
+  const auto& part = model_.participant;
+  if (part.active < 0) return;
+  try {
+    for (const auto& s :
+         store_.Sessions(part.participants[static_cast<std::size_t>(part.active)].code))
+      rv.sessions.push_back({s.id, s.label});
+  } catch (const std::exception& e) {
+    model_.participant.store_error = std::string("Cannot list sessions: ") + e.what();
+  }
+}
+
+void ConsoleApp::Review(int session) {
+  auto& rv = model_.review;
+  rv.selected = session;
+  rv.events.clear();
+  if (session == 0) return;
+  try {
+    double start_s = 0.0;
+    const auto& part = model_.participant;
+    if (part.active >= 0)
+      for (const auto& s :
+           store_.Sessions(part.participants[static_cast<std::size_t>(part.active)].code))
+        if (s.id == session) start_s = s.start_s;
+    for (const auto& e : store_.Events(session)) {
+      LogEntry::Level level = LogEntry::Level::kInfo;
+      if (e.kind == "estop" || e.kind == "fault") level = LogEntry::Level::kFault;
+      if (e.kind == "loa" || e.kind == "apply" || e.kind == "revert" || e.kind == "ack")
+        level = LogEntry::Level::kChange;
+      rv.events.push_back({std::max(0.0, e.t_s - start_s), level, "[" + e.kind + "] " + e.text});
+    }
+    if (rv.events.empty()) rv.events.push_back({0.0, LogEntry::Level::kInfo, "(no events)"});
+  } catch (const std::exception& e) {
+    rv.events.push_back(
+        {0.0, LogEntry::Level::kWarning, std::string("Cannot read the session: ") + e.what()});
+  }
+}
+
+void ConsoleApp::Export(int which) {
+  const int session = which != 0 ? which : session_ != 0 ? session_ : last_session_;
   if (session == 0) {
     model_.Log(LogEntry::Level::kWarning, "No session to export: start one first.");
     return;
@@ -500,6 +540,7 @@ void ConsoleApp::Handle(const ui::Intent& intent) {
             m.participant.store_error = std::string("Not saved (kept in memory): ") + e.what();
           }
           m.participant.session_active = true;
+          RefreshSessions();
           m.participant.session_start_s = m.now_s;
           Event("session", "Session started with " + code, LogEntry::Level::kInfo);
         } else if constexpr (std::is_same_v<T, in::EndSession>) {
@@ -513,10 +554,13 @@ void ConsoleApp::Handle(const ui::Intent& intent) {
           last_session_ = session_;
           session_ = 0;
           m.participant.session_active = false;
+          RefreshSessions();
         } else if constexpr (std::is_same_v<T, in::AddNote>) {
           Event("note", "Note: " + x.text, LogEntry::Level::kInfo);
         } else if constexpr (std::is_same_v<T, in::ExportSession>) {
-          Export();
+          Export(x.session);
+        } else if constexpr (std::is_same_v<T, in::ReviewSession>) {
+          Review(x.session);
         } else if constexpr (std::is_same_v<T, in::SetFontScale>) {
           font_scale_request_ = std::clamp(x.scale, 0.75f, 2.5f);
         }
@@ -529,6 +573,8 @@ void ConsoleApp::LoadParticipant(const std::string& code) {
   for (std::size_t i = 0; i < part.participants.size(); ++i) {
     if (part.participants[i].code != code) continue;
     part.active = static_cast<int>(i);
+    RefreshSessions();
+    Review(0);
     part.versions.clear();
     try {
       for (const auto& v : store_.Versions(code))

@@ -83,7 +83,9 @@ class ConsoleApp {
              EventDetail detail = {});
   // Record in the store only (during a session); the session log already says it.
   void Record(std::string kind, std::string text, EventDetail detail = {});
-  void Export();
+  void Export(int session);  // 0: the current (or last) session
+  void RefreshSessions();
+  void Review(int session);  // 0: back to the live log
   std::uint64_t Send(DeviceCommand cmd);
   void SendParams(const controller::ParamSet& p, std::string note, std::string kind);
   void OnAck(const CommandAck& ack);

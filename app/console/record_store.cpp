@@ -1,5 +1,6 @@
 #include "record_store.hpp"
 
+#include <cstdio>
 #include <stdexcept>
 
 namespace exotune::console {
@@ -50,6 +51,21 @@ std::vector<EventRecord> MemoryStore::Events(int session) {
   if (session >= 1 && session <= static_cast<int>(sessions_.size()))
     return sessions_[static_cast<std::size_t>(session - 1)].events;
   return {};
+}
+
+std::vector<SessionRecord> MemoryStore::Sessions(const std::string& code) {
+  std::vector<SessionRecord> out;
+  for (std::size_t i = sessions_.size(); i-- > 0;) {
+    const auto& s = sessions_[i];
+    if (s.code != code) continue;
+    const int m = static_cast<int>(s.start_s / 60.0), sec = static_cast<int>(s.start_s) % 60;
+    char b[128];
+    std::snprintf(b, sizeof b, "#%zu  at %02d:%02d  %s  %zu events%s", i + 1, m, sec,
+                  s.start.kind == SessionKind::kRefinement ? "refinement" : "acclimation",
+                  s.events.size(), s.end_s < 0 ? "  (open)" : "");
+    out.push_back({static_cast<int>(i + 1), b, s.start_s});
+  }
+  return out;
 }
 
 }  // namespace exotune::console

@@ -98,6 +98,12 @@ struct ExportResult {
   std::size_t events = 0, samples = 0;
 };
 
+struct SessionRecord {
+  int id = 0;
+  std::string label;   // start (local time or session clock), kind, event count
+  double start_s = 0;  // on the events' clock (Events() t_s)
+};
+
 class RecordStore {
  public:
   virtual ~RecordStore() = default;
@@ -114,6 +120,8 @@ class RecordStore {
   virtual void EndSession(int session, double t_s) = 0;
   virtual void AddEvent(int session, const EventRecord& e) = 0;
   virtual std::vector<EventRecord> Events(int session) = 0;
+  // The participant's sessions, newest first.
+  virtual std::vector<SessionRecord> Sessions(const std::string& code) = 0;
   // The session's telemetry as it arrives (every tick, both sides), with the fault
   // latched at the time. The memory store keeps none (the live traces hold 2 minutes).
   virtual void AddTelemetry(int session, const std::vector<ui::TelemetrySample>& samples,
@@ -149,6 +157,7 @@ class MemoryStore final : public RecordStore {
   void EndSession(int session, double t_s) override;
   void AddEvent(int session, const EventRecord& e) override;
   std::vector<EventRecord> Events(int session) override;
+  std::vector<SessionRecord> Sessions(const std::string& code) override;
 
  private:
   std::string why_;

@@ -1,6 +1,9 @@
 #include "storage_record_store.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <ctime>
 #include <exotune/storage/export.hpp>
 #include <filesystem>
 #include <stdexcept>
@@ -285,6 +288,25 @@ void StorageRecordStore::AddTelemetry(int session, const std::vector<ui::Telemet
                                               (u.heel_strike[1] ? st::kHeelStrikeRight : 0));
     w.Record(s);
   }
+}
+
+std::vector<SessionRecord> StorageRecordStore::Sessions(const std::string& code) {
+  std::vector<SessionRecord> out;
+  auto list = store_.ListSessions(code);
+  std::sort(list.begin(), list.end(), [](const auto& a, const auto& b) { return a.id > b.id; });
+  for (const auto& s : list) {
+    const std::time_t t = static_cast<std::time_t>(s.started_us / 1000000);
+    std::tm tm{};
+    localtime_r(&t, &tm);
+    char when[32];
+    std::strftime(when, sizeof when, "%Y-%m-%d %H:%M", &tm);
+    char b[160];
+    std::snprintf(b, sizeof b, "#%lld  %s  %s  %d events%s", static_cast<long long>(s.id), when,
+                  std::string(st::ToString(s.kind)).c_str(), s.event_count,
+                  s.ended_us ? "" : "  (open)");
+    out.push_back({static_cast<int>(s.id), b, ConsoleS(s.started_us)});
+  }
+  return out;
 }
 
 std::vector<EventRecord> StorageRecordStore::Events(int session) {

@@ -92,6 +92,7 @@ class StorageRecordStore final : public RecordStore {
   void AddTelemetry(int session, const std::vector<ui::TelemetrySample>& samples,
                     controller::Fault fault) override;
   std::vector<EventRecord> Events(int session) override;
+  std::vector<SessionRecord> Sessions(const std::string& code) override;
   ExportResult ExportSession(int session) override;
 
   const std::string& path() const { return store_.path(); }

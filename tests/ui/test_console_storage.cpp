@@ -310,6 +310,46 @@ TEST(ConsoleWithDatabase, ExportWritesTheSessionAsCsvNextToTheDatabase) {
   EXPECT_NE(r.app.model().log.back().text.find("exported"), std::string::npos);
 }
 
+TEST(ConsoleWithDatabase, APastSessionIsReviewedFromTheFileAndExportedByItsId) {
+  TempDir dir;
+  const std::string db = dir.File("study.db");
+  {
+    auto store = OpenAdapter(db);
+    Rig r(*store);
+    r.Do(in::CreateParticipant{"P10", 70.0, 1.7});
+    r.Do(in::StartSession{});
+    r.Do(in::AddNote{"first visit"});
+    r.Run(0.1);
+    r.Do(in::EndSession{});
+  }
+  // A later run of the console: the past session is there to review and export.
+  auto store = OpenAdapter(db);
+  Rig r(*store);
+  r.Do(in::SelectParticipant{"P10"});
+  r.Do(in::StartSession{});
+  r.Do(in::AddNote{"second visit"});
+  r.Run(0.1);
+  const auto& rv = r.app.model().review;
+  ASSERT_EQ(rv.sessions.size(), 2u);
+  EXPECT_GT(rv.sessions[0].id, rv.sessions[1].id) << "newest first";
+  const int first = rv.sessions[1].id;
+  r.Do(in::ReviewSession{first});
+  EXPECT_EQ(rv.selected, first);
+  bool saw_first = false, saw_second = false;
+  for (const auto& e : rv.events) {
+    saw_first |= e.text.find("first visit") != std::string::npos;
+    saw_second |= e.text.find("second visit") != std::string::npos;
+  }
+  EXPECT_TRUE(saw_first);
+  EXPECT_FALSE(saw_second) << "only the reviewed session's events";
+  r.Do(in::ExportSession{first});
+  const auto csv = dir.path() / "exports" / ("session-" + std::to_string(first) + "-events.csv");
+  ASSERT_TRUE(std::filesystem::exists(csv)) << csv;
+  EXPECT_NE(ReadBytes(csv.string()).find("first visit"), std::string::npos);
+  r.Do(in::ReviewSession{0});
+  EXPECT_TRUE(rv.events.empty());
+}
+
 TEST(ConsoleWithDatabase, TheMemoryFallbackSaysItIsNotSavedAndWhy) {
   MemoryStore store("Database not used: /x/study.db is not a database");
   Rig r(store);

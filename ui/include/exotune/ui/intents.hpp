@@ -68,21 +68,25 @@ struct EndSession {};
 struct AddNote {
   std::string text;
 };
-struct ExportSession {};
+struct ExportSession {
+  int session = 0;  // 0: the current (or last) session
+};
+struct ReviewSession {
+  int session = 0;  // a past session to show in the log panel; 0: back to the live log
+};
 // Presentation that needs the backend (a new font atlas).
 struct SetFontScale {
   float scale = 1.0f;
 };
 }  // namespace intent
 
-using Intent =
-    std::variant<intent::EStop, intent::ClearFault, intent::SelectDevice, intent::SetSimActivity,
-                 intent::InjectSimFault, intent::CalibrateImus, intent::StartAssistance,
-                 intent::StopAssistance, intent::SetLoaTarget, intent::StartAutoRamp,
-                 intent::CancelAutoRamp, intent::SetDraftParam, intent::DiscardDraft,
-                 intent::ApplyDraft, intent::RevertToVersion, intent::SelectParticipant,
-                 intent::CreateParticipant, intent::StartSession, intent::EndSession,
-                 intent::AddNote, intent::ExportSession, intent::SetFontScale>;
+using Intent = std::variant<
+    intent::EStop, intent::ClearFault, intent::SelectDevice, intent::SetSimActivity,
+    intent::InjectSimFault, intent::CalibrateImus, intent::StartAssistance, intent::StopAssistance,
+    intent::SetLoaTarget, intent::StartAutoRamp, intent::CancelAutoRamp, intent::SetDraftParam,
+    intent::DiscardDraft, intent::ApplyDraft, intent::RevertToVersion, intent::SelectParticipant,
+    intent::CreateParticipant, intent::StartSession, intent::EndSession, intent::AddNote,
+    intent::ExportSession, intent::ReviewSession, intent::SetFontScale>;
 
 struct UiIntents {
   std::vector<Intent> items;

@@ -253,11 +253,23 @@ struct LogEntry {
   std::string text;
 };
 
+// Review of past sessions (the session log panel shows one instead of the live log).
+struct SessionSummary {
+  int id = 0;
+  std::string label;  // e.g. "#3  2026-12-13 07:21  acclimation  34 events"
+};
+struct ReviewView {
+  std::vector<SessionSummary> sessions;  // of the active participant, newest first
+  int selected = 0;                      // 0: the live log
+  std::vector<LogEntry> events;          // the selected session's, times from its start
+};
+
 // [SECTION] The model
 
 struct ConsoleModel {
   ConsoleModel() = default;
   double now_s = 0.0;  // device time of the newest telemetry
+  ReviewView review;
   DeviceView device;
   ParticipantView participant;
   AssistanceView assistance;
