@@ -576,8 +576,10 @@ void ConsoleApp::LoadParticipant(const std::string& code) {
     RefreshSessions();
     Review(0);
     part.versions.clear();
+    std::vector<VersionRecord> stored;
     try {
-      for (const auto& v : store_.Versions(code))
+      stored = store_.Versions(code);
+      for (const auto& v : stored)
         part.versions.push_back({v.version, v.parent, v.t_s, v.author, v.note, v.params});
     } catch (const std::exception& e) {
       part.store_error = std::string("Cannot read versions: ") + e.what();
@@ -588,11 +590,17 @@ void ConsoleApp::LoadParticipant(const std::string& code) {
     c.participant_code = code;
     Send(c);
     Event("participant", "Participant " + code + " selected", LogEntry::Level::kInfo);
-    if (!part.versions.empty() && part.versions.back().params != model_.params.applied) {
-      // The active profile loads: into the draft, applied when the device allows.
-      model_.params.draft = part.versions.back().params;
-      Event("profile",
-            "Profile v" + std::to_string(part.versions.back().version) + " loaded into the draft",
+    // The active profile loads (the storage's active version; else the newest): into
+    // the draft, applied when the clinician applies it.
+    int active = -1;
+    for (const auto& v : stored)
+      if (v.active) active = v.version;
+    const ui::ProfileVersion* load = part.versions.empty() ? nullptr : &part.versions.back();
+    for (const auto& v : part.versions)
+      if (v.version == active) load = &v;
+    if (load && load->params != model_.params.applied) {
+      model_.params.draft = load->params;
+      Event("profile", "Profile v" + std::to_string(load->version) + " loaded into the draft",
             LogEntry::Level::kInfo);
     }
     return;

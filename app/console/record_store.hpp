@@ -37,6 +37,7 @@ struct VersionRecord {
   double t_s = 0.0;
   std::string author, note;
   controller::ParamSet params;
+  bool active = false;  // the participant's active version (the newest, unless chosen)
 };
 
 enum class SessionKind : std::uint8_t { kAcclimation, kRefinement };

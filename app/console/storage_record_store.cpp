@@ -83,6 +83,7 @@ std::vector<VersionRecord> StorageRecordStore::Versions(const std::string& code)
     r.t_s = ConsoleS(m.created_us);
     r.author = m.author;
     r.note = m.feedback_note;
+    r.active = m.active;
     r.params = store_.LoadProfile(code, m.version).params;
     out.push_back(std::move(r));
   }

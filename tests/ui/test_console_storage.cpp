@@ -350,6 +350,27 @@ TEST(ConsoleWithDatabase, APastSessionIsReviewedFromTheFileAndExportedByItsId) {
   EXPECT_TRUE(rv.events.empty());
 }
 
+TEST(ConsoleWithDatabase, SelectingAParticipantLoadsTheActiveVersionNotTheNewest) {
+  TempDir dir;
+  const std::string db = dir.File("study.db");
+  auto store = OpenAdapter(db);
+  store->CreateParticipant({"P11", 70.0, 1.7});
+  VersionRecord v;
+  v.params = controller::ParamSet::Defaults();
+  v.params[controller::ParamId::kGaitKExtLeft] = 1.1;
+  v.params[controller::ParamId::kGaitKExtRight] = 1.1;
+  ASSERT_EQ(store->SaveVersion("P11", v), 1);
+  v.parent = 1;
+  v.params[controller::ParamId::kGaitKExtLeft] = 2.2;
+  v.params[controller::ParamId::kGaitKExtRight] = 2.2;
+  ASSERT_EQ(store->SaveVersion("P11", v), 2);
+  // The study coordinator made v1 active again (exotune db / storage library).
+  store->store().SetActiveVersion("P11", 1);
+  Rig r(*store);
+  r.Do(in::SelectParticipant{"P11"});
+  EXPECT_DOUBLE_EQ(r.app.model().params.draft[controller::ParamId::kGaitKExtLeft], 1.1);
+}
+
 TEST(ConsoleWithDatabase, TheMemoryFallbackSaysItIsNotSavedAndWhy) {
   MemoryStore store("Database not used: /x/study.db is not a database");
   Rig r(store);
