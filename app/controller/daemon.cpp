@@ -218,12 +218,9 @@ int RunDaemon(int argc, char** argv) {
       return 2;
     }
   }
-  // GX5 decimations for its base rates (1 kHz IMU, 500 Hz filter; PROTOCOLS.md 3.3,
-  // UNVERIFIED per device: read them with Get Base Rate on the bench).
-  const auto imu_dec = static_cast<std::uint16_t>(std::max(1.0, 1000.0 / rate_hz));
-  const auto filt_dec = static_cast<std::uint16_t>(std::max(1.0, 500.0 / rate_hz));
-  cfg.gx5.imu = {{0x04, imu_dec}, {0x05, imu_dec}, {0x12, imu_dec}};
-  cfg.gx5.filter = {{0x11, filt_dec}, {0x10, filt_dec}, {0x05, filt_dec}};
+  // The GX5s stream at the loop rate: Configure() reads each one's IMU and filter base
+  // rates (Get Base Rate) and derives the decimations, or names the rate that does not fit.
+  cfg.gx5.sample_rate_hz = rate_hz;
 
   // Signals: blocked in every thread; the main thread takes them with sigtimedwait.
   sigset_t sigs;
@@ -337,6 +334,7 @@ int RunDaemon(int argc, char** argv) {
   auto last_status = std::chrono::steady_clock::now();
   bool signalled = false;
   TelemetryRecord sink_rec;
+  auto can_state = device::CanControllerState::kActive;
   while (loop.running()) {
     timespec wait{0, 50'000'000};
     const int sig = sigtimedwait(&sigs, nullptr, &wait);
@@ -349,6 +347,19 @@ int RunDaemon(int argc, char** argv) {
     }
     // Without a link the telemetry is drained here (the link's tx thread does it there).
     while (drain_here && rt.telemetry().TryPop(&sink_rec)) {
+    }
+    // Error-passive CAN: a warning at once (a fault latches if it lasts, README "Faults").
+    if (const auto cs = rt.status().can_state; cs != can_state) {
+      if (cs == device::CanControllerState::kPassive)
+        std::fprintf(stderr,
+                     "exotune-controller: warning: the CAN controller is error-passive (check "
+                     "termination, bitrate, that the motors are powered); fault %u latches "
+                     "if it lasts %.1f s\n",
+                     unsigned(controller::Fault::kCanErrorPassive), cfg.can_passive_fault_s);
+      else if (can_state == device::CanControllerState::kPassive)
+        std::fprintf(stderr, "exotune-controller: the CAN controller is %s again\n",
+                     std::string(device::ToString(cs)).c_str());
+      can_state = cs;
     }
     if (status_every > 0 && std::chrono::steady_clock::now() - last_status >
                                 std::chrono::duration<double>(status_every)) {
@@ -397,6 +408,8 @@ int RunDaemon(int argc, char** argv) {
                          s.motor[1].state != device::LifecycleState::kActive;
     j["telemetry_dropped"] = s.telemetry_dropped;
     j["torque_clamped"] = s.torque_clamped;
+    j["torque_limit_Nm"] = s.torque_limit_Nm;
+    j["can_passive_events"] = s.can_passive_events;
     if (recorder) {
       j["rows_recorded"] = recorder->rows_written();
       j["replayable_rows"] = s.replayable_rows;

@@ -65,6 +65,7 @@ void Ak80Bus::Configure() {
   }
   counters_ = {};
   poll_status_ = send_status_ = Status::Ok();
+  can_state_ = CanControllerState::kActive;
   for (std::size_t i = 0; i < count_; ++i) {
     Motor& m = motors_[i];
     const int id = m.id;
@@ -205,6 +206,13 @@ void Ak80Bus::OnFrame(const CanFrame& f, std::uint64_t now_us) {
   ++counters_.frames;
   if (f.error) {
     ++counters_.error_frames;
+    if (const auto st = ErrorFrameState(f)) {
+      if (*st == CanControllerState::kPassive && can_state_ != CanControllerState::kPassive)
+        ++counters_.passive_events;
+      if (*st == CanControllerState::kBusOff && can_state_ != CanControllerState::kBusOff)
+        ++counters_.bus_off_events;
+      can_state_ = *st;
+    }
     return;
   }
   // A frame with a motor ID of ours as its standard ID and 8 bytes that decodes as a
@@ -252,6 +260,7 @@ Status Ak80Bus::SendTorque(std::size_t i, double torque_Nm, std::uint64_t now_us
   c.torque_Nm = torque_Nm;
   const auto enc = ak80::EncodeCommand(profile_, m.id, c);
   if (!enc.ok()) return {StatusCode::kInvalid, 0};
+  if (enc.clamped) ++counters_.clamped_commands;
   return SendFrame(m, enc.frame, now_us);
 }
 

@@ -12,8 +12,8 @@ Gx5Imu::Gx5Imu(SerialPort* port, std::string name, ImuDriverOptions options)
       options_(options) {}
 
 Status Gx5Imu::Configure(const Gx5StreamConfig& config, std::chrono::milliseconds per_command,
-                         std::string* failed_step) {
-  return ConfigureGx5(stream_, config, per_command, failed_step);
+                         std::string* failed_step, Gx5StartupInfo* info) {
+  return ConfigureGx5(stream_, config, per_command, failed_step, info);
 }
 
 void Gx5Imu::OnPacket(const mip::Packet& p, std::uint64_t now_us) {

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cmath>
 #include <cstring>
 
 namespace exotune::device::mip {
@@ -71,7 +72,7 @@ double GetF64(const std::uint8_t* p) {
 namespace {
 
 // Set 0 = shared (any set), set 1 = any command set (< 0x80).
-constexpr std::array<FieldSpec, 15> kFieldSpecs = {{
+constexpr std::array<FieldSpec, 17> kFieldSpecs = {{
     {kSensorDataSet, 0x04, "scaled_accel", "fff", "g"},
     {kSensorDataSet, 0x05, "scaled_gyro", "fff", "rad/s"},
     {kSensorDataSet, 0x06, "scaled_mag", "fff", "Gauss"},
@@ -87,6 +88,8 @@ constexpr std::array<FieldSpec, 15> kFieldSpecs = {{
     {kFilterDataSet, 0x1C, "filter_accel", "fffH", "m/s^2,,,valid"},
     {0, 0xD3, "gps_time", "dHH", "s,week,flags"},
     {1, kAckNackDescriptor, "ack_nack", "BB", "command,code"},
+    {k3dmCommandSet, kReplyImuBaseRate, "imu_base_rate", "H", "Hz"},
+    {k3dmCommandSet, kReplyFilterBaseRate, "filter_base_rate", "H", "Hz"},
 }};
 
 std::size_t TypeSize(char c) {
@@ -449,6 +452,30 @@ std::size_t BuildDatastreamControl(std::uint8_t legacy_stream, bool enable,
                                    std::span<std::uint8_t> out) {
   const std::uint8_t d[3] = {0x01, legacy_stream, static_cast<std::uint8_t>(enable ? 1 : 0)};
   return OneField(k3dmCommandSet, 0x11, d, out);
+}
+
+std::size_t BuildGetBaseRate(bool filter, std::span<std::uint8_t> out) {
+  return OneField(k3dmCommandSet, filter ? kCmdGetFilterBaseRate : kCmdGetImuBaseRate, {}, out);
+}
+
+std::optional<std::uint16_t> FindBaseRate(const Packet& p, bool filter) {
+  if (p.descriptor_set != k3dmCommandSet) return std::nullopt;
+  Fields fields;
+  if (SplitFields(p, &fields) != FieldError::kNone) return std::nullopt;
+  const std::uint8_t want = filter ? kReplyFilterBaseRate : kReplyImuBaseRate;
+  for (std::size_t i = 0; i < fields.count; ++i) {
+    const FieldView& f = fields.field[i];
+    if (f.descriptor == want && f.data.size() == 2) return GetU16(f.data.data());
+  }
+  return std::nullopt;
+}
+
+std::uint16_t DecimationFor(std::uint16_t base_rate_hz, double rate_hz) {
+  if (!(rate_hz >= 1.0) || rate_hz > double(base_rate_hz) || rate_hz != std::floor(rate_hz))
+    return 0;
+  const auto rate = static_cast<std::uint32_t>(rate_hz);
+  if (base_rate_hz % rate != 0) return 0;
+  return static_cast<std::uint16_t>(base_rate_hz / rate);
 }
 
 }  // namespace exotune::device::mip

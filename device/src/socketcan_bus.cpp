@@ -150,30 +150,36 @@ Status SocketCanBus::Send(const CanFrame& f, Deadline deadline) {
   }
 }
 
+std::optional<CanControllerState> ErrorFrameState(const CanFrame& f) {
+  if (!f.error) return std::nullopt;
+  if (f.id & CAN_ERR_BUSOFF) return CanControllerState::kBusOff;
+  if (f.id & CAN_ERR_RESTARTED) return CanControllerState::kActive;
+  if ((f.id & CAN_ERR_CRTL) && f.dlc >= 2) {
+    const std::uint8_t c = f.data[1];
+    if (c & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE))
+      return CanControllerState::kPassive;
+    if (c & (CAN_ERR_CRTL_RX_WARNING | CAN_ERR_CRTL_TX_WARNING))
+      return CanControllerState::kWarning;
+    if (c & CAN_ERR_CRTL_ACTIVE) return CanControllerState::kActive;
+  }
+  return std::nullopt;
+}
+
 Status SocketCanBus::OnErrorFrame(const CanFrame& f) {
   ++stats_.error_frames;
-  if (f.id & CAN_ERR_BUSOFF) {
-    if (state_.exchange(CanControllerState::kBusOff) != CanControllerState::kBusOff) {
-      ++stats_.bus_off_events;
-    }
-    return {StatusCode::kBusOff, 0};
-  }
-  if (f.id & CAN_ERR_RESTARTED) {
-    state_ = CanControllerState::kActive;
-    return {StatusCode::kErrorFrame, 0};
-  }
-  if (f.id & CAN_ERR_CRTL) {
-    const std::uint8_t c = f.data[1];
-    if (c & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE)) {
-      state_ = CanControllerState::kPassive;
+  const auto st = ErrorFrameState(f);
+  if (!st) return {StatusCode::kErrorFrame, 0};
+  const CanControllerState before = state_.exchange(*st);
+  switch (*st) {
+    case CanControllerState::kBusOff:
+      if (before != CanControllerState::kBusOff) ++stats_.bus_off_events;
+      return {StatusCode::kBusOff, 0};
+    case CanControllerState::kPassive:
+      if (before != CanControllerState::kPassive) ++stats_.passive_events;
       return {StatusCode::kBusErrorPassive, 0};
-    }
-    if (c & (CAN_ERR_CRTL_RX_WARNING | CAN_ERR_CRTL_TX_WARNING)) {
-      state_ = CanControllerState::kWarning;
-    }
-    if (c & CAN_ERR_CRTL_ACTIVE) state_ = CanControllerState::kActive;
+    default:
+      return {StatusCode::kErrorFrame, 0};
   }
-  return {StatusCode::kErrorFrame, 0};
 }
 
 Status SocketCanBus::Receive(CanFrame* f, Deadline deadline) {

@@ -115,7 +115,23 @@ TEST(Daemon, ScheduledFaultLatchesAndIsReported) {
   const auto j = ReadJson(dir + "/stats.json");
   EXPECT_EQ(j["fault"], 41) << j.dump();
   EXPECT_EQ(j["first_cause"], 41);
+  // The designed profile's output.torque_limit is 22 N·m; the AK80-9's torque field ±18.
+  EXPECT_EQ(j["torque_limit_Nm"], 18.0);
+  EXPECT_EQ(j["can_passive_events"], 0);
   std::filesystem::remove_all(dir);
+}
+
+// The GX5 decimations come from the base rates the IMUs report (the simulated ones say
+// 1 kHz): a loop rate that does not divide them is refused at start-up, naming both.
+TEST(Daemon, LoopRateThatTheImuBaseRateCannotDeliverFailsTheStartup) {
+  const auto r = exotune::test::Run({kExe, "--sim", "--rate", "300", "--duration", "1"});
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find("left thigh IMU: start-up failed at 'get IMU base rate"), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("1000 Hz, is not a whole multiple of the 300 Hz"), std::string::npos)
+      << r.err;
+  const auto ok = exotune::test::Run({kExe, "--sim", "--rate", "500", "--duration", "0.5"});
+  EXPECT_EQ(ok.status, 0) << ok.err;
 }
 
 // Issue 8: a replay of a log the daemon recorded reproduces its commanded torques.

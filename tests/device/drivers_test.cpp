@@ -1,6 +1,7 @@
 // The device drivers the loop uses: the AK80-9 lifecycle on one bus and the GX5's
 // sample assembly and geometry.
 #include <gtest/gtest.h>
+#include <linux/can/error.h>
 
 #include <cmath>
 
@@ -96,6 +97,93 @@ TEST(Ak80Bus, ReplyAgeGrowsWhenRepliesStopAndStrangersAreCounted) {
   r.Tick();
   EXPECT_EQ(r.bus.counters().unknown_motor, 1u);
   EXPECT_EQ(r.bus.counters().corrupt, 1u);
+}
+
+// The codec clamps what is beyond the profile's torque field; Ak80Bus counts it, so a
+// caller that should have limited first (the daemon) can be checked for never needing it.
+TEST(Ak80Bus, TorqueBeyondTheProfilesFieldIsClampedByTheCodecAndCounted) {
+  BusRig r;
+  r.bus.Configure();
+  r.bus.BeginActivate(r.now);
+  for (int i = 0; i < 5; ++i) r.Tick();
+  ASSERT_TRUE(r.bus.all_active());
+  ASSERT_TRUE(r.bus.SendTorque(0, 17.0, r.now).ok());
+  EXPECT_EQ(r.bus.counters().clamped_commands, 0u);
+  ASSERT_TRUE(r.bus.SendTorque(0, 22.0, r.now).ok());
+  EXPECT_EQ(r.bus.counters().clamped_commands, 1u);
+  int id = 0;
+  ak::MitCommand c;
+  ASSERT_EQ(ak::DecodeCommand(ak::DefaultProfile(), r.bus.last_sent(0), &id, &c),
+            ak::DecodeError::kNone);
+  EXPECT_NEAR(c.torque_Nm, 18.0, 0.01) << "the field's maximum, not 22 N*m";
+}
+
+// Synthetic SocketCAN error frames (linux/can/error.h), as a controller driver raises
+// them through can_change_state(): the state each one reports.
+CanFrame ErrorFrame(std::uint32_t cls, std::uint8_t ctrl = 0) {
+  CanFrame f;
+  f.error = true;
+  f.id = cls;
+  f.dlc = 8;
+  f.data[1] = ctrl;
+  return f;
+}
+
+TEST(CanErrorFrames, StateFromControllerBusOffAndRestartFrames) {
+  using S = CanControllerState;
+  EXPECT_EQ(ErrorFrameState(ErrorFrame(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_PASSIVE)), S::kPassive);
+  EXPECT_EQ(ErrorFrameState(ErrorFrame(CAN_ERR_CRTL, CAN_ERR_CRTL_RX_PASSIVE)), S::kPassive);
+  // TX passive while RX is only at warning: the worse one counts.
+  EXPECT_EQ(
+      ErrorFrameState(ErrorFrame(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_PASSIVE | CAN_ERR_CRTL_RX_WARNING)),
+      S::kPassive);
+  EXPECT_EQ(ErrorFrameState(ErrorFrame(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_WARNING)), S::kWarning);
+  EXPECT_EQ(ErrorFrameState(ErrorFrame(CAN_ERR_CRTL, CAN_ERR_CRTL_ACTIVE)), S::kActive);
+  EXPECT_EQ(ErrorFrameState(ErrorFrame(CAN_ERR_BUSOFF)), S::kBusOff);
+  EXPECT_EQ(ErrorFrameState(ErrorFrame(CAN_ERR_BUSOFF | CAN_ERR_CRTL, CAN_ERR_CRTL_TX_PASSIVE)),
+            S::kBusOff);
+  EXPECT_EQ(ErrorFrameState(ErrorFrame(CAN_ERR_RESTARTED)), S::kActive);
+  // Frames that report no state change.
+  EXPECT_FALSE(ErrorFrameState(ErrorFrame(CAN_ERR_PROT)).has_value());
+  EXPECT_FALSE(ErrorFrameState(ErrorFrame(CAN_ERR_ACK)).has_value());
+  EXPECT_FALSE(ErrorFrameState(ErrorFrame(CAN_ERR_CRTL, CAN_ERR_CRTL_RX_OVERFLOW)).has_value());
+  CanFrame data = ErrorFrame(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_PASSIVE);
+  data.error = false;  // a data frame with the same bytes
+  EXPECT_FALSE(ErrorFrameState(data).has_value());
+}
+
+TEST(Ak80Bus, TracksTheControllerStateFromErrorFramesOnTheBus) {
+  BusRig r;
+  r.bus.Configure();
+  r.bus.BeginActivate(r.now);
+  for (int i = 0; i < 5; ++i) r.Tick();
+  auto* ctl = r.vbus.Connect();  // stands in for the kernel's error frames
+  EXPECT_EQ(r.bus.can_state(), CanControllerState::kActive);
+  ctl->Send(ErrorFrame(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_WARNING), Deadline::Now());
+  r.Tick();
+  EXPECT_EQ(r.bus.can_state(), CanControllerState::kWarning);
+  ctl->Send(ErrorFrame(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_PASSIVE), Deadline::Now());
+  r.Tick();
+  EXPECT_EQ(r.bus.can_state(), CanControllerState::kPassive);
+  // A protocol error while passive changes nothing; a second passive report is not a
+  // second episode.
+  ctl->Send(ErrorFrame(CAN_ERR_PROT), Deadline::Now());
+  ctl->Send(ErrorFrame(CAN_ERR_CRTL, CAN_ERR_CRTL_RX_PASSIVE), Deadline::Now());
+  r.Tick();
+  EXPECT_EQ(r.bus.can_state(), CanControllerState::kPassive);
+  EXPECT_EQ(r.bus.counters().passive_events, 1u);
+  EXPECT_TRUE(r.bus.all_active()) << "error-passive still carries frames";
+  ctl->Send(ErrorFrame(CAN_ERR_CRTL, CAN_ERR_CRTL_ACTIVE), Deadline::Now());
+  r.Tick();
+  EXPECT_EQ(r.bus.can_state(), CanControllerState::kActive);
+  ctl->Send(ErrorFrame(CAN_ERR_BUSOFF), Deadline::Now());
+  r.Tick();
+  EXPECT_EQ(r.bus.can_state(), CanControllerState::kBusOff);
+  EXPECT_EQ(r.bus.counters().bus_off_events, 1u);
+  ctl->Send(ErrorFrame(CAN_ERR_RESTARTED), Deadline::Now());
+  r.Tick();
+  EXPECT_EQ(r.bus.can_state(), CanControllerState::kActive);
+  EXPECT_EQ(r.bus.counters().error_frames, 7u);
 }
 
 TEST(Gx5Imu, AssemblesSamplesFromSensorAndFilterPackets) {

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -241,6 +243,39 @@ TEST(MipCodec, FindsAckAndNack) {
   EXPECT_FALSE(nack->ok());
   EXPECT_EQ(AckCodeName(nack->code), "invalid parameter");
   EXPECT_FALSE(FindAck(ev[0].packet, 0x0A).has_value());
+}
+
+// Get Base Rate (mip_sdk commands_3dm.h: 0x0C/0x06 -> reply field 0x83, 0x0C/0x0B ->
+// 0x8A, a u16 in Hz), as the device answers: ACK field and reply field in one packet.
+TEST(MipCodec, GetBaseRateCommandsAndRepliesAreByteExact) {
+  std::array<std::uint8_t, kMaxPacket> out{};
+  EXPECT_EQ(ToHex({out.data(), BuildGetBaseRate(false, out)}), "75650C020206F0F7");
+  EXPECT_EQ(ToHex({out.data(), BuildGetBaseRate(true, out)}), "75650C02020BF5FC");
+  const std::vector<Event> ev = ParseAll(
+      Cat({FromHex("75650C0804F10600048303E85BF5"), FromHex("75650C0804F10B00048A01F47130")}));
+  ASSERT_EQ(ev.size(), 2u);
+  ASSERT_EQ(ev[0].kind, Event::Kind::kPacket);
+  ASSERT_TRUE(FindAck(ev[0].packet, kCmdGetImuBaseRate).has_value());
+  EXPECT_EQ(FindBaseRate(ev[0].packet, false), std::optional<std::uint16_t>(1000));
+  EXPECT_FALSE(FindBaseRate(ev[0].packet, true).has_value()) << "an IMU rate is not a filter rate";
+  EXPECT_EQ(FindBaseRate(ev[1].packet, true), std::optional<std::uint16_t>(500));
+  // A reply field of the wrong size is refused by the parser (known field, wrong size).
+  const std::vector<Event> bad = ParseAll(FromHex("75650C0904F10600058303E8005D5F"));
+  for (const Event& e : bad) EXPECT_EQ(e.kind, Event::Kind::kRejected);
+}
+
+TEST(MipCodec, DecimationIsTheBaseRateOverAWholeDivisorOrZero) {
+  EXPECT_EQ(DecimationFor(1000, 250.0), 4);
+  EXPECT_EQ(DecimationFor(500, 250.0), 2);
+  EXPECT_EQ(DecimationFor(1000, 1000.0), 1);
+  EXPECT_EQ(DecimationFor(1000, 1.0), 1000);
+  EXPECT_EQ(DecimationFor(500, 1000.0), 0) << "the filter cannot run faster than its base rate";
+  EXPECT_EQ(DecimationFor(1000, 300.0), 0) << "1000/300 is not whole: 333 Hz, not 300";
+  EXPECT_EQ(DecimationFor(1000, 333.3), 0);
+  EXPECT_EQ(DecimationFor(1000, 0.0), 0);
+  EXPECT_EQ(DecimationFor(1000, -250.0), 0);
+  EXPECT_EQ(DecimationFor(1000, std::nan("")), 0);
+  EXPECT_EQ(DecimationFor(0, 250.0), 0);
 }
 
 TEST(MipCodec, DecodesValuesPerLayout) {

@@ -32,8 +32,9 @@ struct TickFrames {
 
 struct Rig {
   explicit Rig(const std::string& scenario_text, RuntimeConfig rc = {}) {
+    profile = rc.profile ? rc.profile : &ak80::DefaultProfile();
     world = std::make_unique<SimExoskeleton>(Scenario::FromText(scenario_text, kNormative, "test"),
-                                             ak80::DefaultProfile());
+                                             *profile);
     sniffer = world->ConnectSniffer();
     rc.autostart = rc.autostart;
     cfg = rc;
@@ -59,8 +60,7 @@ struct Rig {
       }
       int id = 0;
       ak80::MitCommand c;
-      if (ak80::DecodeCommand(ak80::DefaultProfile(), f, &id, &c) != ak80::DecodeError::kNone)
-        continue;
+      if (ak80::DecodeCommand(*profile, f, &id, &c) != ak80::DecodeError::kNone) continue;
       tf.command[m] = true;
       tf.torque_Nm[m] = rt->config().motor_sign[m] * c.torque_Nm;
     }
@@ -105,6 +105,7 @@ struct Rig {
     return m;
   }
 
+  const ak80::FirmwareProfile* profile = nullptr;
   std::unique_ptr<SimExoskeleton> world;
   device::sim::VirtualCanBus::Endpoint* sniffer = nullptr;
   RuntimeConfig cfg;
@@ -500,27 +501,160 @@ TEST(DeviceRuntime, SilentMotorFailsActivationAndLeavesItSafe) {
   EXPECT_GE(exits, 1) << "a motor that may have entered motor mode is told to leave it";
 }
 
+// A firmware profile whose torque field is narrower than the law's output.torque_limit
+// (the AK80-9's ±18 N·m against the default 22 N·m, here ±1.5 N·m so that walking at a
+// moderate level reaches it): the runtime limits every command to the field before it
+// is packed, reports the profile as the limit, and the codec never has to clamp.
+ak80::FirmwareProfile NarrowTorqueProfile(double t_max) {
+  ak80::FirmwareProfile p = ak80::DefaultProfile();
+  p.name = "test-narrow-torque";
+  p.torque_Nm = {-t_max, t_max};
+  return p;
+}
+
+TEST(DeviceRuntime, TorqueIsLimitedToTheFirmwareProfilesRangeBeforePackingAndReported) {
+  const ak80::FirmwareProfile narrow = NarrowTorqueProfile(1.5);
+  RuntimeConfig rc;
+  rc.profile = &narrow;
+  ASSERT_GT(rc.params[controller::ParamId::kOutTorqueLimit], 1.5);
+  Rig rig(kWalk, rc);
+  rig.Assist(0.5, 6.0);
+  const RuntimeStatus st = rig.rt->status();
+  EXPECT_DOUBLE_EQ(st.torque_limit_Nm, 1.5) << "min(output.torque_limit, profile range)";
+  EXPECT_GT(st.torque_clamped, 0u);
+  const double lsb = 3.0 / 4095.0;
+  EXPECT_LE(rig.PeakTorque(0), 1.5 + lsb);
+  EXPECT_GT(rig.PeakTorque(rig.frames.size() - 250), 1.4) << "the walking reaches the range";
+  // Telemetry: what was sent is the clipped torque, and the limit says whose it was.
+  TelemetryRecord rec;
+  int clipped = 0, unclipped = 0;
+  while (rig.rt->telemetry().TryPop(&rec)) {
+    if (!rec.law_ran || rec.state != RunState::kAssisting) continue;
+    bool any = false;
+    for (std::size_t s = 0; s < 2; ++s) {
+      const double law = rec.output.side[s].tau_cmd_Nm;
+      EXPECT_LE(std::abs(rec.torque_sent_Nm[s]), 1.5);
+      if (std::abs(law) > 1.5) {
+        any = true;
+        EXPECT_DOUBLE_EQ(rec.torque_sent_Nm[s], std::copysign(1.5, law));
+        EXPECT_EQ(rec.output.side[s].limit, Fault::kLimitTorqueProfile);
+      } else {
+        EXPECT_DOUBLE_EQ(rec.torque_sent_Nm[s], law);
+      }
+    }
+    if (any) {
+      ++clipped;
+      EXPECT_EQ(rec.output.limit, Fault::kLimitTorqueProfile);
+    } else {
+      ++unclipped;
+      EXPECT_NE(rec.output.limit, Fault::kLimitTorqueProfile);
+    }
+  }
+  EXPECT_GT(clipped, 10);
+  EXPECT_GT(unclipped, 10);
+  // The status reports it while it clips: tick until a clipping tick.
+  bool seen = false;
+  for (int i = 0; i < 500 && !seen; ++i) {
+    rig.Tick();
+    seen = rig.rt->status().limit == Fault::kLimitTorqueProfile;
+  }
+  EXPECT_TRUE(seen);
+  // The law's own limit below the range: the profile never clips.
+  controller::ParamSet p = rc.params;
+  p[controller::ParamId::kOutTorqueLimit] = 1.0;
+  RuntimeConfig rc2 = rc;
+  rc2.params = p;
+  Rig low(kWalk, rc2);
+  low.Assist(0.5, 6.0);
+  EXPECT_DOUBLE_EQ(low.rt->status().torque_limit_Nm, 1.0);
+  EXPECT_EQ(low.rt->status().torque_clamped, 0u);
+  EXPECT_LE(low.PeakTorque(0), 1.0 + lsb);
+  while (low.rt->telemetry().TryPop(&rec)) {
+    EXPECT_NE(rec.output.limit, Fault::kLimitTorqueProfile);
+  }
+}
+
+// The kernel's CAN_ERR_CRTL error frames, as a controller driver raises them; on the
+// virtual bus another endpoint plays the controller.
+device::CanFrame CrtlFrame(std::uint8_t ctrl) {
+  device::CanFrame f;
+  f.error = true;
+  f.id = 0x004;  // CAN_ERR_CRTL
+  f.dlc = 8;
+  f.data[1] = ctrl;
+  return f;
+}
+constexpr std::uint8_t kTxPassive = 0x20, kCrtlActive = 0x40;  // linux/can/error.h
+
+TEST(DeviceRuntime, ShortErrorPassiveIsReportedButNotLatched) {
+  Rig rig(kWalk);
+  rig.Assist(0.5, 5.0);
+  rig.sniffer->Send(CrtlFrame(kTxPassive), device::Deadline::Now());
+  rig.Tick();
+  RuntimeStatus st = rig.rt->status();
+  EXPECT_EQ(st.can_state, device::CanControllerState::kPassive);
+  EXPECT_EQ(st.can_passive_events, 1u);
+  rig.Seconds(0.8);
+  st = rig.rt->status();
+  EXPECT_NEAR(st.can_passive_s, 0.8, 0.01);
+  EXPECT_EQ(st.state, RunState::kAssisting);
+  EXPECT_EQ(st.fault, Fault::kNone);
+  rig.sniffer->Send(CrtlFrame(kCrtlActive), device::Deadline::Now());
+  rig.Tick();
+  rig.Seconds(1.0);
+  st = rig.rt->status();
+  EXPECT_EQ(st.can_state, device::CanControllerState::kActive);
+  EXPECT_EQ(st.can_passive_s, 0.0);
+  EXPECT_EQ(st.state, RunState::kAssisting);
+  EXPECT_EQ(st.fault, Fault::kNone);
+  EXPECT_GT(rig.PeakTorque(rig.frames.size() - 250), 2.0) << "assistance went on";
+}
+
+TEST(DeviceRuntime, PersistentErrorPassiveLatchesItsFaultAndClearsOnlyOnceActive) {
+  Rig rig(kWalk);
+  rig.Assist(0.5, 5.0);
+  ASSERT_GT(rig.PeakTorque(rig.frames.size() - 250), 2.0);
+  rig.sniffer->Send(CrtlFrame(kTxPassive), device::Deadline::Now());
+  const std::size_t t0 = rig.frames.size();
+  rig.Seconds(0.98);
+  EXPECT_EQ(rig.rt->status().fault, Fault::kNone) << "not before 1 s";
+  rig.Seconds(0.1);
+  RuntimeStatus st = rig.rt->status();
+  EXPECT_EQ(st.fault, Fault::kCanErrorPassive);
+  EXPECT_EQ(unsigned(st.fault), 9u) << "a stable number";
+  EXPECT_EQ(st.state, RunState::kFault);
+  // The reaction: ramp to zero within safety.fault_ramp, then exit motor mode.
+  rig.Seconds(0.5);
+  const double ramp_s = controller::ParamSet::Defaults()[controller::ParamId::kSafetyFaultRamp];
+  const auto zero_by = t0 + std::size_t(std::ceil((1.0 + 0.01 + ramp_s) / kDt_s)) + 1;
+  int exits = 0;
+  for (std::size_t i = t0; i < rig.frames.size(); ++i) {
+    exits += rig.frames[i].exit[0];
+    if (i >= zero_by) {
+      EXPECT_LE(std::abs(rig.frames[i].torque_Nm[0]), kLsb) << i - t0;
+    }
+  }
+  EXPECT_GE(exits, 1);
+  EXPECT_EQ(rig.Do(DeviceRuntime::Command::Kind::kStart).reason, Reason::kFaultLatched);
+  const CommandResult refused = rig.Do(DeviceRuntime::Command::Kind::kClearFault);
+  EXPECT_EQ(refused.reason, Reason::kCauseActive);
+  EXPECT_EQ(refused.text, "the CAN controller is still error-passive");
+  rig.sniffer->Send(CrtlFrame(kCrtlActive), device::Deadline::Now());
+  rig.Tick();
+  const CommandResult clear = rig.Do(DeviceRuntime::Command::Kind::kClearFault);
+  ASSERT_TRUE(clear.accepted) << clear.text;
+  for (int i = 0; i < 500 && rig.state() != RunState::kReady; ++i) rig.Tick();
+  EXPECT_EQ(rig.state(), RunState::kReady);
+}
+
 TEST(FaultTable, EveryLatchingFaultTheDaemonRaisesHasAReaction) {
-  for (Fault f : {Fault::kCanBusOff,
-                  Fault::kCanReplyCorrupt,
-                  Fault::kCanUnknownMotor,
-                  Fault::kImuChecksum,
-                  Fault::kImuSerialLost,
-                  Fault::kImuFilterInvalid,
-                  Fault::kCanInterfaceDown,
-                  Fault::kNonFiniteInput,
-                  Fault::kImuStaleLeft,
-                  Fault::kImuStaleRight,
-                  Fault::kImuStaleTorso,
-                  Fault::kNonFiniteOutput,
-                  Fault::kEstop,
-                  Fault::kTickOverrun,
-                  Fault::kActuatorOverTemp,
-                  Fault::kActuatorError,
-                  Fault::kActuatorReplyLost,
-                  Fault::kBadTimeStep,
-                  Fault::kSensorStuck,
-                  Fault::kConsoleLost}) {
+  for (Fault f : {Fault::kCanBusOff,        Fault::kCanReplyCorrupt, Fault::kCanUnknownMotor,
+                  Fault::kImuChecksum,      Fault::kImuSerialLost,   Fault::kImuFilterInvalid,
+                  Fault::kCanInterfaceDown, Fault::kCanErrorPassive, Fault::kNonFiniteInput,
+                  Fault::kImuStaleLeft,     Fault::kImuStaleRight,   Fault::kImuStaleTorso,
+                  Fault::kNonFiniteOutput,  Fault::kEstop,           Fault::kTickOverrun,
+                  Fault::kActuatorOverTemp, Fault::kActuatorError,   Fault::kActuatorReplyLost,
+                  Fault::kBadTimeStep,      Fault::kSensorStuck,     Fault::kConsoleLost}) {
     EXPECT_NE(FindFaultInfo(f), nullptr) << unsigned(f);
   }
   EXPECT_EQ(FaultForErrorByte(ak80::DefaultProfile(), 1), Fault::kActuatorOverTemp);

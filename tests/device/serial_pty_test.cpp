@@ -75,6 +75,12 @@ class PtyImuServer {
     std::lock_guard<std::mutex> l(mu_);
     return imu_->streaming();
   }
+  // The device model, read under the server's lock.
+  template <class F>
+  auto With(F f) {
+    std::lock_guard<std::mutex> l(mu_);
+    return f(*imu_);
+  }
 
  private:
   void Serve() {
@@ -201,6 +207,93 @@ TEST(MipStream, SilentDeviceTimesOutAtTheFirstStep) {
   EXPECT_EQ(ConfigureGx5(stream, {}, 100ms, &step).code, StatusCode::kTimeout);
   EXPECT_LT(Clock::now() - t0, 1s);
   EXPECT_EQ(step, "ping");
+}
+
+// With a sample rate, the start-up asks for both base rates and derives the decimations
+// from the replies: a GX5-25 (1 kHz IMU, 500 Hz filter) at the 250 Hz loop gets 4 and 2.
+TEST(MipStream, StartupReadsTheBaseRatesAndDerivesTheDecimations) {
+  Pty pty;
+  PosixSerialPort port(pty.slave_path, kBaud);
+  sim::SimMipImu imu;
+  PtyImuServer server(&pty, &imu);
+  MipStream stream(&port);
+  Gx5StreamConfig cfg;
+  cfg.sample_rate_hz = 250.0;
+  std::string step;
+  Gx5StartupInfo info;
+  const Status s = ConfigureGx5(stream, cfg, 500ms, &step, &info);
+  ASSERT_TRUE(s.ok()) << ToString(s.code) << " at " << step;
+  EXPECT_TRUE(server.streaming());
+  EXPECT_EQ(info.imu_base_rate_hz, 1000);
+  EXPECT_EQ(info.filter_base_rate_hz, 500);
+  EXPECT_EQ(info.imu_decimation, 4);
+  EXPECT_EQ(info.filter_decimation, 2);
+  server.With([](sim::SimMipImu& d) {
+    EXPECT_EQ(d.commands_seen, 9u);
+    ASSERT_EQ(d.imu_format.size(), 3u);
+    ASSERT_EQ(d.filter_format.size(), 3u);
+    for (const auto& e : d.imu_format) EXPECT_EQ(e.decimation, 4) << int(e.descriptor);
+    for (const auto& e : d.filter_format) EXPECT_EQ(e.decimation, 2) << int(e.descriptor);
+  });
+  // Another device, another answer: a 800 Hz IMU base rate at 200 Hz gives 4.
+  Pty pty2;
+  PosixSerialPort port2(pty2.slave_path, kBaud);
+  sim::SimMipImu imu2;
+  imu2.imu_base_rate_hz = 800;
+  imu2.filter_base_rate_hz = 400;
+  PtyImuServer server2(&pty2, &imu2);
+  MipStream stream2(&port2);
+  cfg.sample_rate_hz = 200.0;
+  ASSERT_TRUE(ConfigureGx5(stream2, cfg, 500ms, &step, &info).ok()) << step;
+  EXPECT_EQ(info.imu_decimation, 4);
+  EXPECT_EQ(info.filter_decimation, 2);
+}
+
+// A loop rate the device cannot deliver exactly is refused before anything streams, and
+// the message names the base rate and the loop rate.
+TEST(MipStream, BaseRateNotAMultipleOfTheLoopRateFailsTheStartupClearly) {
+  struct Case {
+    double rate_hz;
+    const char* step_starts;
+    const char* mentions;
+  };
+  for (const Case& c :
+       {Case{1000.0, "get filter base rate", "500 Hz"}, Case{300.0, "get IMU base rate", "1000 Hz"},
+        Case{333.3, "get IMU base rate", "333.3 Hz"}}) {
+    Pty pty;
+    PosixSerialPort port(pty.slave_path, kBaud);
+    sim::SimMipImu imu;
+    PtyImuServer server(&pty, &imu);
+    MipStream stream(&port);
+    Gx5StreamConfig cfg;
+    cfg.sample_rate_hz = c.rate_hz;
+    std::string step;
+    EXPECT_EQ(ConfigureGx5(stream, cfg, 500ms, &step).code, StatusCode::kInvalid) << c.rate_hz;
+    EXPECT_EQ(step.rfind(c.step_starts, 0), 0u) << step;
+    EXPECT_NE(step.find(c.mentions), std::string::npos) << step;
+    EXPECT_NE(step.find("not a whole multiple"), std::string::npos) << step;
+    EXPECT_FALSE(server.streaming());
+    server.With([](sim::SimMipImu& d) {
+      EXPECT_TRUE(d.imu_format.empty()) << "no format is written after a refused rate";
+    });
+  }
+}
+
+// A device that does not know the command (NACK "unknown command") stops the start-up
+// at that step rather than streaming at a guessed rate.
+TEST(MipStream, BaseRateNackNamesTheStep) {
+  Pty pty;
+  PosixSerialPort port(pty.slave_path, kBaud);
+  sim::SimMipImu imu;
+  imu.nack_command = mip::kCmdGetFilterBaseRate;
+  PtyImuServer server(&pty, &imu);
+  MipStream stream(&port);
+  Gx5StreamConfig cfg;
+  cfg.sample_rate_hz = 250.0;
+  std::string step;
+  EXPECT_EQ(ConfigureGx5(stream, cfg, 500ms, &step).code, StatusCode::kNack);
+  EXPECT_EQ(step, "get filter base rate");
+  EXPECT_FALSE(server.streaming());
 }
 
 // What the simulated IMU sent, and what must (not) come out of the parser.

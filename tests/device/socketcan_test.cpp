@@ -12,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "exotune/device/ak80_actuator.hpp"
 #include "exotune/device/ak80_codec.hpp"
 #include "exotune/device/can_bus.hpp"
 
@@ -136,6 +137,53 @@ TEST(SocketCanBus, ErrorPassiveAndBusOffAreDetectedAndReported) {
   EXPECT_EQ(bus.Receive(&got, Deadline::In(1s)).code, StatusCode::kErrorFrame);
   EXPECT_EQ(bus.state(), CanControllerState::kActive);
   EXPECT_TRUE(bus.Send(Std(0x001, {0}), Deadline::In(10ms)).ok());
+  Drain(injector);
+}
+
+// The way back: a driver's can_change_state() reports warning and error-active again
+// (CAN_ERR_CRTL_ACTIVE) as error frames too; each passive episode is counted once.
+TEST(SocketCanBus, ErrorPassiveEpisodesAndTheWayBackToErrorActive) {
+  SocketCanBus injector(kBus, {}), bus(kBus, {});
+  CanFrame got;
+  auto inject = [&](std::uint8_t ctrl) {
+    ASSERT_TRUE(injector.Send(ErrorFrame(CAN_ERR_CRTL, ctrl), Deadline::In(100ms)).ok());
+  };
+  inject(CAN_ERR_CRTL_TX_WARNING);
+  EXPECT_EQ(bus.Receive(&got, Deadline::In(1s)).code, StatusCode::kErrorFrame);
+  EXPECT_EQ(bus.state(), CanControllerState::kWarning);
+  inject(CAN_ERR_CRTL_RX_PASSIVE);
+  EXPECT_EQ(bus.Receive(&got, Deadline::In(1s)).code, StatusCode::kBusErrorPassive);
+  inject(CAN_ERR_CRTL_TX_PASSIVE | CAN_ERR_CRTL_RX_WARNING);
+  EXPECT_EQ(bus.Receive(&got, Deadline::In(1s)).code, StatusCode::kBusErrorPassive);
+  EXPECT_EQ(bus.state(), CanControllerState::kPassive);
+  EXPECT_EQ(bus.stats().passive_events, 1u);
+  EXPECT_TRUE(bus.Send(Std(0x001, {0}), Deadline::In(10ms)).ok()) << "passive still sends";
+  inject(CAN_ERR_CRTL_ACTIVE);
+  EXPECT_EQ(bus.Receive(&got, Deadline::In(1s)).code, StatusCode::kErrorFrame);
+  EXPECT_EQ(bus.state(), CanControllerState::kActive);
+  inject(CAN_ERR_CRTL_TX_PASSIVE);
+  EXPECT_EQ(bus.Receive(&got, Deadline::In(1s)).code, StatusCode::kBusErrorPassive);
+  EXPECT_EQ(bus.stats().passive_events, 2u);
+  Drain(injector);
+}
+
+// The actuator bus judges the same frames through the kernel's stack: what the daemon's
+// error-passive supervision reads (Ak80Bus::can_state).
+TEST(SocketCanBus, Ak80BusSeesErrorPassiveFromTheKernelsErrorFrames) {
+  SocketCanBus injector(kBus, {}), host(kBus, {});
+  Ak80Bus bus(&host, ak80::DefaultProfile(), {1, 2});
+  bus.Configure();
+  ASSERT_TRUE(
+      injector.Send(ErrorFrame(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_PASSIVE), Deadline::In(100ms)).ok());
+  std::this_thread::sleep_for(20ms);
+  EXPECT_EQ(bus.Poll(1000).code, StatusCode::kBusErrorPassive);
+  EXPECT_EQ(bus.can_state(), CanControllerState::kPassive);
+  EXPECT_EQ(bus.counters().passive_events, 1u);
+  ASSERT_TRUE(
+      injector.Send(ErrorFrame(CAN_ERR_CRTL, CAN_ERR_CRTL_ACTIVE), Deadline::In(100ms)).ok());
+  std::this_thread::sleep_for(20ms);
+  bus.Poll(2000);
+  EXPECT_EQ(bus.can_state(), CanControllerState::kActive);
   Drain(injector);
 }
 

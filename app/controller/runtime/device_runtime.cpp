@@ -133,6 +133,10 @@ DeviceRuntime::DeviceRuntime(const RuntimeConfig& config, DeviceSet devices)
         std::make_unique<device::Gx5Imu>(devices.imu[std::size_t(i)], kImuNames[i]);
   }
   CopyCode(config.participant_code, &participant_);
+  torque_field_max_Nm_ = std::min(-profile_.torque_Nm.min, profile_.torque_Nm.max);
+  if (!(torque_field_max_Nm_ > 0.0))
+    throw std::runtime_error("firmware profile " + std::string(profile_.name) +
+                             ": the torque range must include zero");
   pending_loa_ = std::clamp(config.autostart_loa, 0.0, config.loa_max);
   pending_rate_ = params_target_[ParamId::kOutLoaRateMax];
   telemetry_ = std::make_unique<TelemetryQueue>();
@@ -142,10 +146,12 @@ DeviceRuntime::DeviceRuntime(const RuntimeConfig& config, DeviceSet devices)
 DeviceRuntime::~DeviceRuntime() = default;
 
 void DeviceRuntime::Configure() {
+  device::Gx5StreamConfig gx5 = cfg_.gx5;
+  if (!(gx5.sample_rate_hz > 0.0)) gx5.sample_rate_hz = cfg_.rate_hz;
   for (int i = 0; i < 3; ++i) {
     std::string step;
-    const device::Status s =
-        imus_[std::size_t(i)]->Configure(cfg_.gx5, cfg_.imu_command_timeout, &step);
+    const device::Status s = imus_[std::size_t(i)]->Configure(gx5, cfg_.imu_command_timeout, &step,
+                                                              &imu_startup_[std::size_t(i)]);
     if (!s.ok())
       throw std::runtime_error(std::string(kImuNames[i]) + ": start-up failed at '" + step +
                                "': " + std::string(device::ToString(s.code)));
@@ -300,6 +306,20 @@ void DeviceRuntime::Supervise(std::uint64_t now_us, const TickTiming& timing) no
     if (bs.code == device::StatusCode::kBusOff) Raise(Fault::kCanBusOff);
     if (bs.code == device::StatusCode::kInterfaceDown) Raise(Fault::kCanInterfaceDown);
   }
+  // The controller state the error frames reported. Error-passive (error counters above
+  // 127: bad termination, a lone node, a bitrate mismatch) still delivers frames, so it
+  // is reported at once and latched only when it lasts; lost replies have their own,
+  // faster fault (kActuatorReplyLost).
+  const device::CanControllerState cs = bus_.can_state();
+  if (cs == device::CanControllerState::kBusOff) Raise(Fault::kCanBusOff);
+  if (cs == device::CanControllerState::kPassive) {
+    if (!can_passive_) can_passive_since_us_ = now_us;
+    can_passive_ = true;
+    if (double(now_us - can_passive_since_us_) * 1e-6 > cfg_.can_passive_fault_s)
+      Raise(Fault::kCanErrorPassive);
+  } else {
+    can_passive_ = false;
+  }
   const auto& cc = bus_.counters();
   corrupt_bucket_ =
       std::max(0.0, corrupt_bucket_ + double(cc.corrupt - corrupt_seen_) - period_s_ * 1.0);
@@ -383,8 +403,13 @@ bool DeviceRuntime::CauseActive(std::string_view* why, std::uint64_t now_us) con
   }
   // Only what reading says: whether writing works again is what re-activation checks.
   const device::Status bs = bus_.poll_status();
-  if (bs.code == device::StatusCode::kBusOff || bs.code == device::StatusCode::kInterfaceDown) {
+  if (bs.code == device::StatusCode::kBusOff || bs.code == device::StatusCode::kInterfaceDown ||
+      bus_.can_state() == device::CanControllerState::kBusOff) {
     *why = "the CAN bus is down or bus-off";
+    return true;
+  }
+  if (bus_.can_state() == device::CanControllerState::kPassive) {
+    *why = "the CAN controller is still error-passive";
     return true;
   }
   for (std::size_t i = 0; i < bus_.size(); ++i) {
@@ -734,6 +759,20 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
       Raise(Fault::kNonFiniteOutput);
     }
   }
+  // The firmware profile's torque range bounds every command, whatever the law's
+  // output.torque_limit (22 N·m by default against the AK80-9's ±18 N·m field): the
+  // effective limit is the smaller of the two. Clipped here, so what is sent, recorded
+  // in telemetry and packed is the same number, and reported as kLimitTorqueProfile.
+  limit_ = law_runs ? out.limit : Fault::kNone;
+  std::array<bool, 2> profile_clipped{};
+  for (std::size_t i = 0; i < 2; ++i) {
+    if (std::abs(tau[i]) > torque_field_max_Nm_) {
+      tau[i] = std::clamp(tau[i], -torque_field_max_Nm_, torque_field_max_Nm_);
+      profile_clipped[i] = true;
+      limit_ = Fault::kLimitTorqueProfile;
+      ++torque_clamped_;
+    }
+  }
 
   // Endings of ramps, and shutdown.
   if (state_ == RunState::kStopping && stop_gain_ <= 0.0) {
@@ -783,10 +822,8 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
   }
 
   // 7. Write the motors (only those in motor mode; never during deactivation).
-  const double field_max = profile_.torque_Nm.max;
   for (std::size_t i = 0; i < bus_.size(); ++i) {
     if (bus_.state(i) != device::LifecycleState::kActive) continue;
-    if (std::abs(tau[i]) > field_max) ++torque_clamped_;
     bus_.SendTorque(i, cfg_.motor_sign[i] * tau[i], now_us);
   }
 
@@ -798,6 +835,11 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
   rec.dt_s = dt;
   rec.input = in;
   rec.output = law_runs ? out : last_out_;
+  // The limit that bounded what was sent: the profile's range where it clipped.
+  rec.output.limit = limit_;
+  for (std::size_t i = 0; i < 2; ++i) {
+    if (profile_clipped[i]) rec.output.side[i].limit = Fault::kLimitTorqueProfile;
+  }
   rec.law_ran = law_runs;
   rec.ramp_frozen = frozen;
   rec.estop = estop;
@@ -827,7 +869,7 @@ void DeviceRuntime::PublishStatus(std::uint64_t now_us) noexcept {
   s.ticks = tick_;
   s.state = state_;
   s.fault = law_.fault();
-  s.limit = last_out_.limit;
+  s.limit = limit_;
   s.first_cause = first_cause_;
   s.recent_faults = recent_faults_;
   s.faults_raised = faults_raised_;
@@ -864,6 +906,10 @@ void DeviceRuntime::PublishStatus(std::uint64_t now_us) noexcept {
     m.samples = imu.counters().samples;
     m.rejected = imu.counters().rejected_stretches;
     m.offset_rad = cfg_.mounting[i].offset_rad;
+    m.imu_base_rate_hz = imu_startup_[i].imu_base_rate_hz;
+    m.filter_base_rate_hz = imu_startup_[i].filter_base_rate_hz;
+    m.imu_decimation = imu_startup_[i].imu_decimation;
+    m.filter_decimation = imu_startup_[i].filter_decimation;
   }
   s.calibration = calib_state_;
   s.calibration_text = calib_text_;
@@ -872,6 +918,11 @@ void DeviceRuntime::PublishStatus(std::uint64_t now_us) noexcept {
   s.telemetry_dropped = telemetry_ ? telemetry_->dropped() : 0;
   s.record_dropped = record_ ? record_->dropped() : 0;
   s.torque_clamped = torque_clamped_;
+  s.torque_limit_Nm = std::min(params_target_[ParamId::kOutTorqueLimit], torque_field_max_Nm_);
+  s.can_state = bus_.can_state();
+  s.can_passive_events = bus_.counters().passive_events;
+  s.can_passive_s = can_passive_ ? double(now_us - can_passive_since_us_) * 1e-6 : 0.0;
+  s.can_error_frames = bus_.counters().error_frames;
   s.rows_recorded = rows_recorded_;
   s.replayable_rows = replay_broken_ ? replayable_rows_ : rows_recorded_;
   status_.Write(s);

@@ -114,13 +114,18 @@ struct RuntimeConfig {
   double over_temp_C = 75.0;        // reply temperature limit (kActuatorOverTemp)
   double over_temp_clear_K = 10.0;  // ClearFault needs this far below the limit
   double overrun_fault_s = 0.020;   // a tick this late latches kTickOverrun
-  double start_timeout_s = 2.0;     // kStarting longer than this latches a fault
-  double calibration_s = 3.0;       // default quiet-standing calibration time
+  // The CAN controller error-passive for longer than this latches kCanErrorPassive
+  // (app/controller/README.md "Faults" says why 1 s); shorter episodes are reported.
+  double can_passive_fault_s = 1.0;
+  double start_timeout_s = 2.0;  // kStarting longer than this latches a fault
+  double calibration_s = 3.0;    // default quiet-standing calibration time
   // IMU mounting (sign) and calibrated offsets [rad]: left, right, torso.
   std::array<device::ImuMounting, 3> mounting = {
       device::ImuMounting{1.0, 0.0}, device::ImuMounting{1.0, 0.0}, device::ImuMounting{-1.0, 0.0}};
   std::array<double, 3> calibration_reference_rad = {0.0, 0.0, 0.0};
-  // The GX5 streams (decimations for the real device's base rates); per-command timeout.
+  // The GX5 streams and the per-command timeout. The decimations come from the base
+  // rates each IMU reports at start-up (Get Base Rate) and gx5.sample_rate_hz, which 0
+  // makes the loop rate; a base rate that is not a whole multiple of it fails Configure.
   device::Gx5StreamConfig gx5{};
   std::chrono::milliseconds imu_command_timeout{200};
   device::Ak80BusOptions bus{};
@@ -189,6 +194,9 @@ struct ImuStatus {
   double age_ms = 0.0;  // since the last sample
   std::uint64_t samples = 0, rejected = 0;
   double offset_rad = 0.0;  // calibrated mounting offset in use
+  // Read at start-up (Get Base Rate) and the decimations sent for them.
+  std::uint16_t imu_base_rate_hz = 0, filter_base_rate_hz = 0;
+  std::uint16_t imu_decimation = 0, filter_decimation = 0;
 };
 
 enum class CalibrationState : std::uint8_t { kNone, kRunning, kDone, kRefused };
@@ -215,7 +223,17 @@ struct RuntimeStatus {
   std::uint64_t overruns = 0;
   double max_late_us = 0.0;
   std::uint64_t telemetry_dropped = 0, record_dropped = 0;
-  std::uint64_t torque_clamped = 0;  // commands beyond the MIT torque field (±18 N·m)
+  // Torque: the effective limit, min(output.torque_limit, the firmware profile's torque
+  // range), and the motor commands the profile's range clipped (limit then reads
+  // kLimitTorqueProfile, 100). Clipped in the runtime before packing, never by the codec.
+  double torque_limit_Nm = 0.0;
+  std::uint64_t torque_clamped = 0;
+  // CAN controller state from the bus's error frames; error-passive episodes (each one
+  // also a warning from the daemon) and how long the current one has lasted.
+  device::CanControllerState can_state = device::CanControllerState::kActive;
+  std::uint64_t can_passive_events = 0;
+  double can_passive_s = 0.0;
+  std::uint64_t can_error_frames = 0;
   // Recorded rows a replay reproduces bit for bit: those before the first event the log
   // does not carry (a command that changed the law, a fault raised from outside the law,
   // a stop). All rows are recorded; rows after this one show what happened but a replay
@@ -323,6 +341,7 @@ class DeviceRuntime {
   const device::ak80::FirmwareProfile& profile_;
   device::Ak80Bus bus_;
   std::array<std::unique_ptr<device::Gx5Imu>, 3> imus_;
+  std::array<device::Gx5StartupInfo, 3> imu_startup_{};
   controller::Controller law_;
   double period_s_;
 
@@ -365,6 +384,10 @@ class DeviceRuntime {
   std::uint64_t overruns_ = 0;
   double max_late_us_ = 0.0;
   std::uint64_t torque_clamped_ = 0;
+  double torque_field_max_Nm_ = 0.0;  // the profile's torque range, symmetric
+  Fault limit_ = Fault::kNone;        // this tick's limit: the law's, or the profile's
+  bool can_passive_ = false;
+  std::uint64_t can_passive_since_us_ = 0;
   std::uint32_t estops_taken_ = 0;
   controller::ControllerOutput last_out_{};
 

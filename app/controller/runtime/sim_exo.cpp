@@ -26,7 +26,11 @@ SimExoskeleton::SimExoskeleton(Scenario scenario, const device::ak80::FirmwarePr
     motors_[i] = std::make_unique<device::sim::SimAk80>(bus_.Connect(), profile, mc);
     motors_[i]->prescribed = true;
   }
-  for (auto& p : ports_) p = std::make_unique<device::sim::SimImuPort>();
+  for (auto& p : ports_) {
+    p = std::make_unique<device::sim::SimImuPort>();
+    p->device().imu_base_rate_hz = cfg_.imu_base_rate_hz;
+    p->device().filter_base_rate_hz = cfg_.filter_base_rate_hz;
+  }
   scheduled_ = scenario_.faults();
   std::stable_sort(
       scheduled_.begin(), scheduled_.end(),

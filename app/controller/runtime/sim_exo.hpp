@@ -47,6 +47,12 @@ namespace exotune::runtime {
 struct SimExoConfig {
   double imu_rate_hz = 250.0;
   double imu_phase = 0.5;  // sample instants at (k + phase) / rate after the start
+  // What the simulated GX5s answer to Get Base Rate [Hz]. Both 1 kHz, so --sim runs at
+  // every loop rate that divides 1000; a GX5-25's filter base rate is 500 Hz, which
+  // limits the hardware to rates that divide 500 (app/controller/README.md). The
+  // simulated IMUs stream at imu_rate_hz (the daemon sets it to the loop rate).
+  std::uint16_t imu_base_rate_hz = 1000;
+  std::uint16_t filter_base_rate_hz = 1000;
   std::array<int, 2> motor_ids = {1, 2};
   std::array<double, 2> motor_sign = {1.0, -1.0};  // motor = sign * hip (mirrored mounting)
   // Mounting errors of the IMUs (left, right, torso) [rad]: what calibration removes.

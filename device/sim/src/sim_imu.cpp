@@ -40,6 +40,18 @@ void SimMipImu::Reply(std::uint8_t set, std::uint8_t cmd, std::uint8_t code,
   Append(out, b, set);
 }
 
+// As the device does: the ACK field, then the reply field, in one packet.
+void SimMipImu::ReplyRate(std::uint8_t cmd, std::uint8_t reply_desc, std::uint16_t rate,
+                          std::vector<std::uint8_t>* out) const {
+  mip::PayloadBuilder b;
+  const std::uint8_t ack[2] = {cmd, 0x00};
+  b.AddField(mip::kAckNackDescriptor, ack);
+  std::uint8_t r[2];
+  mip::PutU16(r, rate);
+  b.AddField(reply_desc, r);
+  Append(out, b, mip::k3dmCommandSet);
+}
+
 void SimMipImu::Handle(const mip::Packet& p, std::vector<std::uint8_t>* out) {
   mip::Fields fields;
   if (mip::SplitFields(p, &fields) != mip::FieldError::kNone) return;
@@ -68,12 +80,30 @@ void SimMipImu::Handle(const mip::Packet& p, std::vector<std::uint8_t>* out) {
       }
     } else if (p.descriptor_set == mip::k3dmCommandSet) {
       switch (f.descriptor) {
+        case mip::kCmdGetImuBaseRate:
+        case mip::kCmdGetFilterBaseRate: {
+          if (!f.data.empty()) {  // takes no parameters
+            code = 0x03;
+            break;
+          }
+          const bool filter = f.descriptor == mip::kCmdGetFilterBaseRate;
+          ReplyRate(f.descriptor, filter ? mip::kReplyFilterBaseRate : mip::kReplyImuBaseRate,
+                    filter ? filter_base_rate_hz : imu_base_rate_hz, out);
+          continue;
+        }
         case 0x08:
-        case 0x0A:
+        case 0x0A: {
           if (f.data.size() < 2 || f.data[0] != 0x01 || f.data.size() != 2u + 3u * f.data[1]) {
             code = 0x03;
+            break;
+          }
+          auto& fmt = f.descriptor == 0x08 ? imu_format : filter_format;
+          fmt.clear();
+          for (std::size_t k = 0; k < f.data[1]; ++k) {
+            fmt.push_back({f.data[2 + 3 * k], mip::GetU16(&f.data[3 + 3 * k])});
           }
           break;
+        }
         case 0x11:
           if (f.data.size() != 3 || f.data[0] != 0x01) {
             code = 0x03;

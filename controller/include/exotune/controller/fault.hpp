@@ -20,6 +20,7 @@ enum class Fault : std::uint16_t {
   kImuSerialLost = 6,
   kImuFilterInvalid = 7,
   kCanInterfaceDown = 8,
+  kCanErrorPassive = 9,  // the CAN controller stayed error-passive (runtime: > 1 s)
   // 32-95: latched safety faults.
   kNonFiniteInput = 32,
   kImuStaleLeft = 33,
@@ -39,6 +40,9 @@ enum class Fault : std::uint16_t {
   kLimitSlew = 97,       // output.slew_limit
   kLimitLoaRate = 98,    // output.loa_rate_max
   kLimitLoaTarget = 99,  // level of assistance outside [0, 1]
+  // The actuator firmware profile's torque range (the MIT frame's torque field, e.g.
+  // ±18 N·m) clipped the command, below output.torque_limit (set by the device runtime).
+  kLimitTorqueProfile = 100,
 };
 
 constexpr bool IsLatching(Fault f) {
@@ -66,6 +70,8 @@ constexpr std::string_view ToString(Fault f) {
       return "IMU orientation invalid";
     case Fault::kCanInterfaceDown:
       return "CAN interface down";
+    case Fault::kCanErrorPassive:
+      return "CAN controller error-passive";
     case Fault::kNonFiniteInput:
       return "non-finite sensor value";
     case Fault::kImuStaleLeft:
@@ -100,6 +106,8 @@ constexpr std::string_view ToString(Fault f) {
       return "assistance ramp rate limited";
     case Fault::kLimitLoaTarget:
       return "assistance target clamped";
+    case Fault::kLimitTorqueProfile:
+      return "torque limited by the actuator's firmware profile";
   }
   return "unknown fault";
 }

@@ -75,6 +75,12 @@ struct Ak80BusCounters {
   std::uint64_t error_frames = 0;       // SocketCAN error frames (controller, bus)
   std::uint64_t send_failures = 0;      // Send() returned an error (not sent)
   std::uint64_t unconfirmed_exits = 0;  // exit motor mode sent, no reply before the timeout
+  // Torque commands whose values the codec had to clamp to the profile's ranges. The
+  // daemon limits torque to the profile's range before SendTorque, so this stays 0
+  // there; the codec's clamp is the last line, not the limit.
+  std::uint64_t clamped_commands = 0;
+  std::uint64_t passive_events = 0;  // error frames: transitions into error-passive
+  std::uint64_t bus_off_events = 0;  // error frames: transitions into bus-off
 };
 
 struct Ak80BusOptions {
@@ -110,7 +116,8 @@ class Ak80Bus {
   Status Poll(std::uint64_t now_us);
   // One MIT torque command to motor i, only if it is kActive (else nothing is sent and
   // kInvalid returned). Non-finite torque is refused by the codec (kInvalid, nothing
-  // sent): the daemon's finite guard sits before this.
+  // sent): the daemon's finite guard sits before this. Torque beyond the profile's
+  // range is clamped by the codec and counted (counters().clamped_commands).
   Status SendTorque(std::size_t i, double torque_Nm, std::uint64_t now_us);
 
   LifecycleState state(std::size_t i) const { return motors_[i].state; }
@@ -132,6 +139,9 @@ class Ak80Bus {
   Status poll_status() const { return poll_status_; }
   Status send_status() const { return send_status_; }
   const ak80::FirmwareProfile& profile() const { return profile_; }
+  // The CAN controller's state as the error frames on this bus last reported it
+  // (ErrorFrameState); kActive until one says otherwise (and after Configure()).
+  CanControllerState can_state() const { return can_state_; }
 
  private:
   enum class Step : std::uint8_t { kNone, kZeroBefore, kEnter, kZeroAfter, kZeroExit, kExit };
@@ -162,6 +172,7 @@ class Ak80Bus {
   Ak80BusCounters counters_{};
   Status poll_status_{};
   Status send_status_{};
+  CanControllerState can_state_ = CanControllerState::kActive;
 };
 
 }  // namespace exotune::device

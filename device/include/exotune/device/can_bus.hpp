@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,16 @@ enum class CanControllerState : std::uint8_t {
 };
 std::string_view ToString(CanControllerState s);
 
+// The controller state one SocketCAN error frame (linux/can/error.h) reports: kBusOff
+// for CAN_ERR_BUSOFF, kActive for CAN_ERR_RESTARTED, and for CAN_ERR_CRTL the state in
+// data[1] (RX/TX_PASSIVE -> kPassive, RX/TX_WARNING -> kWarning, CRTL_ACTIVE -> kActive;
+// the kernel's can_change_state() reports the way down as well as up). nullopt for a
+// frame that is not an error frame or reports no state (protocol violation, no ACK,
+// lost arbitration, transceiver, ...). Pure: SocketCanBus and Ak80Bus both judge error
+// frames with it, so a bus without a kernel behind it (the simulator, tests) is judged
+// the same way.
+std::optional<CanControllerState> ErrorFrameState(const CanFrame& f);
+
 // A receive filter, as SocketCAN's: a frame passes when (id & mask) == (want & mask).
 struct CanFilter {
   std::uint32_t id = 0;
@@ -60,6 +71,7 @@ class SocketCanBus final : public CanBus {
     std::atomic<std::uint64_t> local_dropped{0};
     std::atomic<std::uint64_t> send_timeouts{0};
     std::atomic<std::uint64_t> bus_off_events{0};
+    std::atomic<std::uint64_t> passive_events{0};  // transitions into error-passive
   };
 
   SocketCanBus(const std::string& interface, const Options& options);

@@ -65,10 +65,11 @@ class Gx5Imu {
   // `port` must outlive this object; `name` appears in messages ("left thigh").
   Gx5Imu(SerialPort* port, std::string name, ImuDriverOptions options = {});
 
-  // Setup (may block up to ~7 x per_command): the GX5 start-up sequence. On failure
-  // *failed_step names the step that failed.
+  // Setup (may block up to ~9 x per_command): the GX5 start-up sequence (ConfigureGx5).
+  // On failure *failed_step names the step that failed. `info`: the base rates read and
+  // the decimations sent.
   Status Configure(const Gx5StreamConfig& config, std::chrono::milliseconds per_command,
-                   std::string* failed_step);
+                   std::string* failed_step, Gx5StartupInfo* info = nullptr);
 
   // Every tick: reads what is waiting on the port (never waits), parses it, assembles
   // samples. Returns the number of new samples (the latest is kept). kClosed/kIoError

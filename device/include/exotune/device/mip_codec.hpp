@@ -253,4 +253,20 @@ std::size_t BuildMessageFormat(bool filter, std::span<const StreamEntry> entries
 std::size_t BuildDatastreamControl(std::uint8_t legacy_stream, bool enable,
                                    std::span<std::uint8_t> out);
 
+// Base rates (mip_sdk commands_3dm.h): 0x0C/0x06 "Get IMU Data Base Rate" and 0x0C/0x0B
+// "Get Filter Data Base Rate", both without parameters. The device answers in set 0x0C
+// with the ACK field and a reply field, 0x83 (IMU) or 0x8A (filter), holding the base
+// rate in Hz as a u16. Decimation = base rate / desired rate (PROTOCOLS.md 3.3).
+inline constexpr std::uint8_t kCmdGetImuBaseRate = 0x06;
+inline constexpr std::uint8_t kCmdGetFilterBaseRate = 0x0B;
+inline constexpr std::uint8_t kReplyImuBaseRate = 0x83;
+inline constexpr std::uint8_t kReplyFilterBaseRate = 0x8A;
+std::size_t BuildGetBaseRate(bool filter, std::span<std::uint8_t> out);
+// The base rate [Hz] in a reply packet (set 0x0C, field 0x83 or 0x8A of exactly 2 bytes).
+std::optional<std::uint16_t> FindBaseRate(const Packet& p, bool filter);
+// base_rate_hz / rate_hz when the rate is a whole number of hertz that divides the base
+// rate exactly (and the result fits a u16); 0 otherwise: the device cannot deliver that
+// rate, only base / n for a whole n.
+std::uint16_t DecimationFor(std::uint16_t base_rate_hz, double rate_hz);
+
 }  // namespace exotune::device::mip

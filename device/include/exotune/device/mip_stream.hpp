@@ -31,9 +31,11 @@ class MipStream {
 
   // Sends `packet` (a command to `descriptor_set`/`command`) and waits for its ACK or
   // NACK until the deadline. Data packets that arrive meanwhile are counted and dropped.
-  // kNack with *ack set when refused; kTimeout when no answer came.
+  // kNack with *ack set when refused; kTimeout when no answer came. `reply` (if given)
+  // receives the packet that carried the ACK/NACK (with any reply fields, e.g. a rate).
   Status Command(std::span<const std::uint8_t> packet, std::uint8_t descriptor_set,
-                 std::uint8_t command, Deadline deadline, mip::Ack* ack = nullptr);
+                 std::uint8_t command, Deadline deadline, mip::Ack* ack = nullptr,
+                 mip::Packet* reply = nullptr);
 
   const mip::ParserStats& stats() const { return parser_.stats(); }
   std::uint64_t dropped_while_commanding() const { return dropped_; }
@@ -51,11 +53,26 @@ class MipStream {
 struct Gx5StreamConfig {
   std::vector<mip::StreamEntry> imu = {{0x04, 1}, {0x05, 1}, {0x12, 1}};
   std::vector<mip::StreamEntry> filter = {{0x11, 1}, {0x10, 1}, {0x05, 1}};
+  // The rate both streams should deliver [Hz]. > 0: the start-up reads the device's IMU
+  // and filter base rates (Get Base Rate) and sets every entry's decimation to
+  // base / sample_rate_hz; a base rate that is not a whole multiple of it fails the
+  // start-up (kInvalid, the step says which rate). 0: the decimations above are sent
+  // as they are and the base rates are not read.
+  double sample_rate_hz = 0.0;
 };
 
-// Ping, set idle, IMU format, filter format, enable both streams, resume; each step
-// waits for its ACK for up to `per_command`. On failure *failed_step names the step.
+// What the start-up read and sent (base rates 0 when not read).
+struct Gx5StartupInfo {
+  std::uint16_t imu_base_rate_hz = 0, filter_base_rate_hz = 0;
+  std::uint16_t imu_decimation = 0, filter_decimation = 0;  // of the first entry
+};
+
+// Ping, set idle, (with a sample rate: get IMU base rate, get filter base rate), IMU
+// format, filter format, enable both streams, resume; each step waits for its ACK for
+// up to `per_command`. On failure *failed_step names the step (and, for a base rate
+// that does not fit the sample rate, both rates).
 Status ConfigureGx5(MipStream& stream, const Gx5StreamConfig& config,
-                    std::chrono::milliseconds per_command, std::string* failed_step);
+                    std::chrono::milliseconds per_command, std::string* failed_step,
+                    Gx5StartupInfo* info = nullptr);
 
 }  // namespace exotune::device

@@ -47,10 +47,19 @@ class SimMipImu {
   std::optional<std::uint8_t> nack_command;  // answer this command with a NACK
   bool mute = false;                         // never answer commands
   std::uint64_t commands_seen = 0;
+  // What Get Base Rate answers [Hz]: a GX5-25's 1 kHz IMU and 500 Hz filter by default.
+  // (Streaming happens when the owner calls EncodeSample; the decimations are recorded
+  // below, not applied.)
+  std::uint16_t imu_base_rate_hz = 1000;
+  std::uint16_t filter_base_rate_hz = 500;
+  // The last message formats written (0x0C/0x08 IMU, 0x0C/0x0A filter).
+  std::vector<mip::StreamEntry> imu_format, filter_format;
 
  private:
   void Reply(std::uint8_t set, std::uint8_t cmd, std::uint8_t code,
              std::vector<std::uint8_t>* out) const;
+  void ReplyRate(std::uint8_t cmd, std::uint8_t reply_desc, std::uint16_t rate,
+                 std::vector<std::uint8_t>* out) const;
   void Handle(const mip::Packet& p, std::vector<std::uint8_t>* out);
   void EncodeSensor(const ImuTruth& t, std::vector<std::uint8_t>* out) const;
   void EncodeFilter(const ImuTruth& t, std::vector<std::uint8_t>* out) const;
