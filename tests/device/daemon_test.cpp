@@ -121,6 +121,27 @@ TEST(Daemon, ScheduledFaultLatchesAndIsReported) {
   std::filesystem::remove_all(dir);
 }
 
+// CAN error-passive from the simulated controller's error frames: a short episode is a
+// warning on stderr and nothing else; one that lasts more than 1 s latches fault 9.
+TEST(Daemon, ErrorPassiveIsWarnedAtOnceAndLatchedWhenItLasts) {
+  const std::string dir = TempDir();
+  Write(dir + "/sc.txt", "stand 1\nwalk natural 10\nat 2 can_passive 0.5\nat 3.5 can_passive 2\n");
+  const auto r =
+      exotune::test::Run({kExe, "--sim", "--scenario", dir + "/sc.txt", "--start", "--loa", "0.3",
+                          "--duration", "5", "--stats-json", dir + "/stats.json"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::size_t warnings = 0;
+  for (std::size_t at = 0; (at = r.err.find("is error-passive", at)) != std::string::npos; ++at)
+    ++warnings;
+  EXPECT_EQ(warnings, 2u) << r.err;
+  EXPECT_NE(r.err.find("the CAN controller is error-active again"), std::string::npos) << r.err;
+  const auto j = ReadJson(dir + "/stats.json");
+  EXPECT_EQ(j["fault"], 9) << j.dump();
+  EXPECT_EQ(j["first_cause"], 9);
+  EXPECT_EQ(j["can_passive_events"], 2);
+  std::filesystem::remove_all(dir);
+}
+
 // The GX5 decimations come from the base rates the IMUs report (the simulated ones say
 // 1 kHz): a loop rate that does not divide them is refused at start-up, naming both.
 TEST(Daemon, LoopRateThatTheImuBaseRateCannotDeliverFailsTheStartup) {

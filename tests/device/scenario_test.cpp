@@ -23,18 +23,21 @@ std::string ErrorOf(const std::string& text) {
 TEST(Scenario, ParsesActivitiesFaultsAndSettings) {
   const Scenario s = Scenario::FromText(
       "# demo\nseed 4\nmass 80\nstand 2  # quiet\nwalk fast 10\nstairs down 5\nsit 3\n"
-      "sit_to_stand\nat 3.5 motor_error left 0.2 7\nat 1 can_down 0.1\nrepeat\n",
+      "sit_to_stand\nat 3.5 motor_error left 0.2 7\nat 1 can_down 0.1\nat 2 can_passive 1.5\n"
+      "repeat\n",
       kNormative);
   ASSERT_EQ(s.segments().size(), 5u);
   EXPECT_EQ(s.segments()[1].label, "walk fast");
   EXPECT_EQ(s.seed(), 4u);
   EXPECT_DOUBLE_EQ(s.mass_kg(), 80.0);
   EXPECT_TRUE(s.repeat());
-  ASSERT_EQ(s.faults().size(), 2u);
+  ASSERT_EQ(s.faults().size(), 3u);
   EXPECT_EQ(s.faults()[0].kind, FaultKind::kMotorError);
   EXPECT_EQ(s.faults()[0].code, 7);
   EXPECT_DOUBLE_EQ(s.faults()[0].duration_s, 0.2);
   EXPECT_EQ(s.faults()[1].kind, FaultKind::kCanDown);
+  EXPECT_EQ(s.faults()[2].kind, FaultKind::kCanPassive);
+  EXPECT_DOUBLE_EQ(s.faults()[2].duration_s, 1.5);
   EXPECT_GT(s.duration_s(), 20.0 + 1.0);  // sit_to_stand adds its own duration
 }
 

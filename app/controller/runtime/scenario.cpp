@@ -133,12 +133,14 @@ std::string_view ToString(FaultKind k) {
       return "motor_error";
     case FaultKind::kCanDown:
       return "can_down";
+    case FaultKind::kCanPassive:
+      return "can_passive";
   }
   return "unknown";
 }
 
 bool ParseFaultKind(std::string_view name, FaultKind* out) {
-  for (int i = 0; i <= static_cast<int>(FaultKind::kCanDown); ++i) {
+  for (int i = 0; i <= static_cast<int>(FaultKind::kCanPassive); ++i) {
     const auto k = static_cast<FaultKind>(i);
     if (ToString(k) == name) {
       *out = k;
@@ -157,10 +159,10 @@ ScheduledFault ParseFaultSpec(double at_s, const std::vector<std::string>& w) {
     throw std::runtime_error(where +
                              ": unknown kind (imu_dropout, imu_corrupt, imu_lost, "
                              "imu_filter_invalid, imu_stuck, can_reply_loss, motor_overtemp, "
-                             "motor_error, can_down)");
+                             "motor_error, can_down, can_passive)");
   std::size_t i = 1;
   const bool imu = f.kind <= FaultKind::kImuStuck;
-  if (f.kind != FaultKind::kCanDown) {
+  if (f.kind != FaultKind::kCanDown && f.kind != FaultKind::kCanPassive) {
     if (w.size() < 2) throw std::runtime_error(where + ": needs a target");
     const std::string& t = w[1];
     if (t == "left") {

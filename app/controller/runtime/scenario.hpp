@@ -43,6 +43,7 @@ enum class FaultKind : std::uint8_t {
   kMotorOverTemp,     // target motor: reports 95 degC (error byte 1 follows the model)
   kMotorError,        // target motor: error byte `code` (default 2, over-current)
   kCanDown,           // the CAN interface goes down
+  kCanPassive,        // the CAN controller reports error-passive (error frames), then active
 };
 std::string_view ToString(FaultKind k);
 // nullopt-like: false if the name is unknown.

@@ -97,6 +97,22 @@ void SimExoskeleton::SetFault(const ScheduledFault& f, bool on) {
     case FaultKind::kCanDown:
       bus_.SetDown(on);
       break;
+    case FaultKind::kCanPassive: {
+      // What the kernel sends on a state change (linux/can/error.h): CAN_ERR_CRTL with
+      // CAN_ERR_CRTL_TX_PASSIVE going down, CAN_ERR_CRTL_ACTIVE coming back.
+      can_passive_ += d;
+      // Connected at the first use: an endpoint queues every frame on the bus (bounded).
+      if (!controller_) controller_ = bus_.Connect();
+      if ((on && can_passive_ == 1) || (!on && can_passive_ == 0)) {
+        device::CanFrame e;
+        e.error = true;
+        e.id = 0x004;  // CAN_ERR_CRTL
+        e.dlc = 8;
+        e.data[1] = on ? 0x20 : 0x40;  // TX_PASSIVE : CRTL_ACTIVE
+        controller_->Send(e, device::Deadline::Now());
+      }
+      break;
+    }
   }
 }
 

@@ -114,6 +114,8 @@ class SimExoskeleton final : public SimHook {
   SimExoConfig cfg_;
   device::sim::VirtualCanBus bus_;
   device::sim::VirtualCanBus::Endpoint* host_;
+  device::sim::VirtualCanBus::Endpoint* controller_ = nullptr;  // sends the error frames
+  int can_passive_ = 0;
   std::array<std::unique_ptr<device::sim::SimAk80>, 2> motors_;
   std::array<std::unique_ptr<device::sim::SimImuPort>, 3> ports_;
   bool started_ = false;
