@@ -26,10 +26,12 @@
 #include <imgui.h>
 #include <imgui_internal.h>
 #include <malloc.h>
+#include <signal.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <ctime>
 #include <exotune/io/normative_csv.hpp>
@@ -59,6 +61,10 @@ using namespace exotune;
 namespace fs = std::filesystem;
 
 constexpr double kFrameDt_s = 1.0 / 60.0;  // offscreen: fixed, for determinism
+
+// Ctrl-C / SIGTERM: leave the frame loop, end the session, flush the records.
+volatile std::sig_atomic_t g_stop = 0;
+extern "C" void OnStopSignal(int) { g_stop = 1; }
 
 struct Options {
   bool offscreen = false;
@@ -286,7 +292,19 @@ int Run(const Options& o) {
   int exit_code = 0;
   ui::UiIntents intents;
   auto next_frame = t_start;
+  struct sigaction sa {};
+  sa.sa_handler = OnStopSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
   for (;;) {
+    if (g_stop) {
+      std::cerr << "exotune: stopping (signal): ending the session, saving the records\n";
+      ui::UiIntents end;
+      end.Push(ui::intent::EndSession{});
+      app.Execute(end);
+      break;
+    }
     if (offscreen && !fixed_step && o.bench_frames == 0) {
       next_frame += std::chrono::microseconds(16667);
       std::this_thread::sleep_until(next_frame);

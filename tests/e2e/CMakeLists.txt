@@ -30,3 +30,10 @@ gtest_discover_tests(exotune_test_console_link TEST_PREFIX "e2e."
   DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS "integration;e2e" FIXTURES_REQUIRED link_pki TIMEOUT 120
   ENVIRONMENT "${EXOTUNE_DDS_LOOPBACK_ENV}")
+
+# ./exotune demo's job in a scratch data directory: offscreen to the end, and Ctrl-C on
+# Xvfb (SKIPPED without xvfb-run, which .ci/debian-packages.txt installs).
+add_test(NAME e2e.demo
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/demo_test.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE_DIR:exotune>)
+set_tests_properties(e2e.demo PROPERTIES LABELS "integration;e2e" TIMEOUT 300 RUN_SERIAL TRUE
+  SKIP_RETURN_CODE 77 ENVIRONMENT "${EXOTUNE_DDS_LOOPBACK_ENV}")

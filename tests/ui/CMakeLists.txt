@@ -39,4 +39,9 @@ if(TARGET exotune AND TARGET exotune_ui_image)
               ${CMAKE_CURRENT_BINARY_DIR}/screenshots/${name})
     set_tests_properties(ui.screenshot.${name} PROPERTIES LABELS "golden;screenshot" TIMEOUT 300)
   endforeach()
+  # Fallbacks: no fonts, no display, and the desktop path on Xvfb (SKIPPED without it).
+  add_test(NAME ui.fallbacks
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fallbacks_test.sh $<TARGET_FILE:exotune>)
+  set_tests_properties(ui.fallbacks PROPERTIES LABELS "integration" TIMEOUT 120
+    SKIP_RETURN_CODE 77)
 endif()

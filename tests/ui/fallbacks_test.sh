@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# What the console does without its fonts, without a display, and on a real (virtual)
+# display: clear messages, a fallback, or a working desktop window.
+#   fallbacks_test.sh EXOTUNE
+set -uo pipefail
+EXE="$1"
+fail=0
+# 1. No DejaVu fonts: the built-in font, said so, and the console still runs.
+err="$(EXOTUNE_FONT_DIR=/nonexistent "$EXE" --offscreen --local-sim --memory --frames 3 2>&1 >/dev/null)"
+rc=$?
+if [ $rc -ne 0 ] || [[ "$err" != *"using the built-in font"* ]]; then
+  echo "FAIL missing fonts: rc=$rc, stderr: $err" >&2; fail=1
+else echo "ok   missing fonts fall back to the built-in font"; fi
+# 2. Desktop without a display: exit 1 with a message that says what to do.
+err="$(env -u DISPLAY -u WAYLAND_DISPLAY "$EXE" --local-sim --memory --frames 3 2>&1 >/dev/null)"
+rc=$?
+if [ $rc -ne 1 ] || [[ "$err" != *"no display"*"--offscreen"* ]]; then
+  echo "FAIL no display: rc=$rc, stderr: $err" >&2; fail=1
+else echo "ok   no display: a clear message and exit 1"; fi
+# 3. The desktop path (GLFW + OpenGL) on a virtual X display, when Xvfb is there.
+if command -v xvfb-run >/dev/null; then
+  err="$(xvfb-run -a "$EXE" --local-sim --memory --frames 30 2>&1 >/dev/null)"
+  rc=$?
+  if [ $rc -ne 0 ]; then echo "FAIL desktop on Xvfb: rc=$rc, stderr: $err" >&2; fail=1
+  else echo "ok   the desktop window runs on Xvfb"; fi
+else
+  echo "xvfb-run not installed: the desktop check did not run" >&2
+  [ $fail -eq 0 ] && exit 77
+fi
+exit $fail
