@@ -154,6 +154,10 @@ int RunDaemon(int argc, char** argv) {
   app.add_flag("--commands", commands, "read commands from stdin (see README)");
   app.add_option("--status-every", status_every, "print a status line every S seconds");
   app.add_option("--cpu", cpu, "pin the loop thread to this CPU");
+  int nap_us = 0;
+  app.add_option("--nap-us", nap_us,
+                 "sleep toward each deadline in steps of at most this long [us] (0: one sleep)")
+      ->check(CLI::Range(0, 100000));
   double overrun_fault_ms = 20.0;
   app.add_option("--overrun-fault-ms", overrun_fault_ms,
                  "a tick this late latches the overrun fault [ms] (default 20)")
@@ -267,6 +271,7 @@ int RunDaemon(int argc, char** argv) {
   lo.rate_hz = rate_hz;
   lo.duration_s = duration_s;
   lo.cpu = cpu;
+  lo.nap_us = nap_us;
 #ifdef EXOTUNE_HAVE_LINK
   // The link: commands through RuntimeLinkSink, telemetry and status through the bridge
   // thread (which then is the telemetry queue's only consumer).

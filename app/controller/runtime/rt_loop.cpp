@@ -107,6 +107,14 @@ void RtLoop::Run() {
   std::int64_t prev_wake = 0;
   bool shutdown_sent = false;
   while (!rt_->finished()) {
+    if (opt_.nap_us > 0) {
+      // Intermediate wake-ups toward the deadline; the last sleep ends exactly on it.
+      for (std::int64_t now = NowNs(); deadline - now > opt_.nap_us * 1000LL; now = NowNs()) {
+        const timespec n = Ts(now + opt_.nap_us * 1000LL);
+        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &n, nullptr) == EINTR) {
+        }
+      }
+    }
     const timespec d = Ts(deadline);
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &d, nullptr) == EINTR) {
     }

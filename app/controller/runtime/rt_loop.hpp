@@ -58,6 +58,9 @@ struct RtLoopOptions {
   double duration_s = 0.0;  // > 0: RequestShutdown after this long
   int fifo_priority = 80;
   int cpu = -1;  // pin to this CPU (-1: no affinity)
+  // > 0: sleep toward the deadline in steps of at most this long [us] (a virtual CPU
+  // left idle for a whole period wakes late; short naps keep it awake). 0: one sleep.
+  int nap_us = 0;
 };
 
 class RtLoop {
