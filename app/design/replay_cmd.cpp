@@ -62,6 +62,7 @@ struct Args {
   std::string params, input, out, compare, summary_json;
   double mass_kg = ctl::Controller::kDefaultBodyMassKg;
   double loa = 1.0;
+  bool loa_given = false;  // --loa on the command line
   bool settle = false;
   bool nan_as_fault = false;
   double rate_tolerance = 0.1;
@@ -341,7 +342,8 @@ int RunReplay(int argc, char** argv) {
   app.add_option("--mass", a.mass_kg, "participant body mass [kg]")->capture_default_str();
   app.add_option("--loa", a.loa,
                  "level of assistance [0, 1], requested before the first tick; it ramps from 0 "
-                 "at output.loa_rate_max as on the device")
+                 "at output.loa_rate_max as on the device (ignored when the log has "
+                 "loa_target and loa_rate_per_s)")
       ->capture_default_str();
   app.add_flag("--settle", a.settle,
                "hold the first row until the level of assistance is reached (ticks not written)");
@@ -369,6 +371,7 @@ int RunReplay(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
+  a.loa_given = app.count("--loa") > 0;
 
   try {
     const auto t_start = Clock::now();
@@ -378,6 +381,11 @@ int RunReplay(int argc, char** argv) {
     ro.rate_tolerance = a.rate_tolerance;
     const rp::InputLog log = rp::ReadInputLog(a.input, ro);
     const auto t_parsed = Clock::now();
+    if (log.has_loa() && a.loa_given) {
+      std::fprintf(stderr,
+                   "replay: note: the log has loa_target and loa_rate_per_s: the level of "
+                   "assistance follows them, --loa is ignored\n");
+    }
     const ctl::ParamSet pa = LoadParams(a.params, "--params");
     rp::RunOptions opt;
     opt.mass_kg = a.mass_kg;

@@ -19,13 +19,15 @@ namespace exotune::replay {
 namespace {
 
 enum class Kind : std::uint8_t {
-  kIgnore,    // unknown column
-  kTime,      // time_s
-  kSensor,    // a sensor value: finite, unless nan_as_fault
-  kStep,      // dt_s: finite and positive
-  kFlag,      // 0/1 into a uint8 vector
-  kStrike,    // 0/1 into an int8 vector
-  kRecorded,  // any number (a recorded output, only compared)
+  kIgnore,     // unknown column
+  kTime,       // time_s
+  kSensor,     // a sensor value: finite, unless nan_as_fault
+  kStep,       // dt_s: finite and positive
+  kFlag,       // 0/1 into a uint8 vector
+  kStrike,     // 0/1 into an int8 vector
+  kRecorded,   // any number (a recorded output, only compared)
+  kLoaTarget,  // loa_target: finite, in [0, 1]
+  kLoaRate,    // loa_rate_per_s: finite and positive
 };
 
 struct ColumnSpec {
@@ -92,6 +94,12 @@ void Bind(ColumnSpec& c, InputLog& log) {
   } else if (n == col::kEstop) {
     c.kind = Kind::kFlag;
     c.u8 = &log.estop;
+  } else if (n == col::kLoaTarget) {
+    c.kind = Kind::kLoaTarget;
+    c.f64 = &log.loa_target;
+  } else if (n == col::kLoaRate) {
+    c.kind = Kind::kLoaRate;
+    c.f64 = &log.loa_rate_per_s;
   }
   for (std::size_t s = 0; s < 2; ++s) {
     if (n == col::kThigh[s]) sensor(&log.thigh_rad[s], &log.thigh_valid[s]);
@@ -192,6 +200,12 @@ InputLog ParseInputLog(std::string_view text, std::string_view name, const ReadO
       Fail(name, header_line, std::string(r), why);
     }
   }
+  if (present(col::kLoaTarget) != present(col::kLoaRate)) {
+    const std::string_view missing = present(col::kLoaTarget) ? col::kLoaRate : col::kLoaTarget;
+    Fail(name, header_line, std::string(missing),
+         "missing column: loa_target and loa_rate_per_s come together (the level-of-assistance "
+         "request)");
+  }
 
   // --- Rows ------------------------------------------------------------------------------
   const std::size_t expected_rows =
@@ -267,6 +281,18 @@ InputLog ParseInputLog(std::string_view text, std::string_view name, const ReadO
         if (!std::isfinite(v)) Fail(name, log.line_of(i), c.name, "non-finite value");
         if (c.kind == Kind::kStep && !(v > 0.0))
           Fail(name, log.line_of(i), c.name, "time step must be positive, got " + FormatNumber(v));
+      }
+    }
+    if (c.kind == Kind::kLoaTarget || c.kind == Kind::kLoaRate) {
+      // Never excused by --nan-as-fault: a request, not a sensor value.
+      for (std::size_t i = 0; i < n; ++i) {
+        const double v = (*c.f64)[i];
+        if (!std::isfinite(v)) Fail(name, log.line_of(i), c.name, "non-finite value");
+        if (c.kind == Kind::kLoaTarget && !(v >= 0.0 && v <= 1.0))
+          Fail(name, log.line_of(i), c.name,
+               "level of assistance must be in [0, 1], got " + FormatNumber(v));
+        if (c.kind == Kind::kLoaRate && !(v > 0.0))
+          Fail(name, log.line_of(i), c.name, "ramp rate must be positive, got " + FormatNumber(v));
       }
     }
     if (c.kind != Kind::kSensor || options.nan_as_fault) continue;

@@ -61,12 +61,16 @@ struct InputLog {
   Column<std::uint8_t> torso_valid;
   Column<std::uint8_t> estop;
   std::array<Column<double>, 2> recorded_tau_cmd_Nm;
+  // The level-of-assistance request in effect at each tick (both or neither).
+  Column<double> loa_target;
+  Column<double> loa_rate_per_s;
 
   bool has_hip_vel(std::size_t side) const { return !hip_vel_rad_s[side].empty(); }
   bool has_heel_strike(std::size_t side) const { return !heel_strike[side].empty(); }
   bool has_recorded_torque() const {
     return !recorded_tau_cmd_Nm[0].empty() && !recorded_tau_cmd_Nm[1].empty();
   }
+  bool has_loa() const { return !loa_target.empty(); }
   std::size_t line_of(std::size_t row) const { return first_data_line + row; }
 };
 

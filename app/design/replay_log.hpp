@@ -48,27 +48,41 @@ inline constexpr std::string_view kTorsoValid = "torso_valid";
 inline constexpr std::string_view kEstop = "estop";
 // Optional, written by the daemon: the torque it commanded (compared, never used as input).
 inline constexpr std::array<std::string_view, 2> kTauCmd = {"tau_cmd_l_Nm", "tau_cmd_r_Nm"};
+// Optional, together, written by the daemon: the level-of-assistance request in effect at
+// the tick boundary (target, unitless in [0, 1]; ramp rate [1/s], > 0). The replay calls
+// RequestLoa(target, rate) before a row whose pair differs from the row before (and before
+// row 0), so a level changed during a session replays bit for bit.
+inline constexpr std::string_view kLoaTarget = "loa_target";
+inline constexpr std::string_view kLoaRate = "loa_rate_per_s";
 }  // namespace col
 
-// The columns the daemon records, in this order. No hip_vel_* or heel_strike_*: on the
-// device the law differentiates and the detector runs.
-inline constexpr std::array<std::string_view, 14> kRecordColumns = {
+// The level-of-assistance request the law had when a tick began.
+struct LoaRequest {
+  double target = 0.0;
+  double rate_per_s = 0.0;
+};
+
+// The columns the daemon records, in this order (the LoA pair last, so scripts that
+// count columns of older logs still find the others). No hip_vel_* or heel_strike_*: on
+// the device the law differentiates and the detector runs.
+inline constexpr std::array<std::string_view, 16> kRecordColumns = {
     col::kTime,           col::kDt,
     col::kThigh[0],       col::kThigh[1],
     col::kTorso,          col::kAccelNormal[0],
     col::kAccelNormal[1], col::kAccelVerticalTorso,
     col::kThighValid[0],  col::kThighValid[1],
     col::kTorsoValid,     col::kEstop,
-    col::kTauCmd[0],      col::kTauCmd[1]};
+    col::kTauCmd[0],      col::kTauCmd[1],
+    col::kLoaTarget,      col::kLoaRate};
 
-// Upper bound of one formatted row: 10 doubles of at most 24 characters, 4 flags, 13
+// Upper bound of one formatted row: 12 doubles of at most 24 characters, 4 flags, 15
 // commas and a newline.
-inline constexpr std::size_t kMaxRecordRowChars = 10 * 24 + 4 + 13 + 1;
+inline constexpr std::size_t kMaxRecordRowChars = 12 * 24 + 4 + 15 + 1;
 
 // Writes the preamble and the header line into buf: a comment naming the format, the
 // loop rate the law's filters were designed for ("# rate_hz=250": the replay builds its
 // controller at exactly this rate, which the time stamps' jitter would blur), then the
-// column names. Returns the length, or 0 if cap is too small (256 is enough).
+// column names. Returns the length, or 0 if cap is too small (512 is enough).
 inline std::size_t FormatRecordHeader(double rate_hz, char* buf, std::size_t cap) noexcept {
   constexpr std::string_view kIntro = "# exotune replay log (app/design/REPLAY.md)\n# rate_hz=";
   std::size_t n = 0;
@@ -85,13 +99,14 @@ inline std::size_t FormatRecordHeader(double rate_hz, char* buf, std::size_t cap
   return n;
 }
 
-// Formats one tick: the inputs the law got, the dt it was called with, and the torques it
-// commanded. time_s is in.t_us in seconds (any epoch; the replay only uses differences).
-// Returns the row length (with its newline), or 0 if cap < kMaxRecordRowChars.
+// Formats one tick: the inputs the law got, the dt it was called with, the LoA request in
+// effect before the tick, and the torques it commanded. time_s is in.t_us in seconds (any
+// epoch; the replay only uses differences). Returns the row length (with its newline), or
+// 0 if cap < kMaxRecordRowChars.
 // @note real-time safe.
 inline std::size_t FormatRecordRow(const controller::ControllerInput& in, double dt_s,
-                                   const controller::ControllerOutput& out, char* buf,
-                                   std::size_t cap) noexcept {
+                                   const LoaRequest& loa, const controller::ControllerOutput& out,
+                                   char* buf, std::size_t cap) noexcept {
   if (cap < kMaxRecordRowChars) return 0;
   char* p = buf;
   char* const end = buf + cap;
@@ -117,6 +132,8 @@ inline std::size_t FormatRecordRow(const controller::ControllerInput& in, double
   flag(in.estop);
   num(out.side[0].tau_cmd_Nm);
   num(out.side[1].tau_cmd_Nm);
+  num(loa.target);
+  num(loa.rate_per_s);
   p[-1] = '\n';
   return static_cast<std::size_t>(p - buf);
 }

@@ -27,12 +27,15 @@ Replay::Replay(const InputLog& log, const ctl::ParamSet& params, const RunOption
     throw std::invalid_argument("level of assistance " + std::to_string(options.loa) +
                                 " is outside [0, 1]");
   }
-  const double rate_max = params[ctl::ParamId::kOutLoaRateMax];
-  controller_.RequestLoa(options.loa, rate_max);
+  // The log's first request when it carries them (Step(0) repeats it: the same state),
+  // else --loa at the fastest rate the profile allows.
+  const auto req = log.has_loa()
+                       ? controller_.RequestLoa(log.loa_target[0], log.loa_rate_per_s[0])
+                       : controller_.RequestLoa(options.loa, params[ctl::ParamId::kOutLoaRateMax]);
   if (!options.settle) return;
 
   // Hold the first row while the level ramps up, then 1 s more for the filters.
-  const double ramp_s = options.loa / rate_max;
+  const double ramp_s = req.target / req.rate_per_s;
   settle_ticks_ = static_cast<std::size_t>(std::ceil((ramp_s + 1.0) / dt_s_));
   const auto dt_us = static_cast<std::uint64_t>(std::llround(dt_s_ * 1e6));
   for (std::size_t k = 0; k < settle_ticks_; ++k) {

@@ -8,6 +8,10 @@
 //  - the controller is built at the log's rate (rounded to 1 mHz, so 250 Hz is 250.0);
 //  - the level of assistance is requested once, before the first tick, at the fastest
 //    rate the parameters allow (output.loa_rate_max): it ramps from 0 as on the device.
+//    A log with loa_target and loa_rate_per_s columns (the daemon writes them) instead
+//    has RequestLoa(target, rate) called before row 0 and before every row whose pair
+//    differs from the row before, as the daemon applies requests at tick boundaries;
+//    RunOptions::loa is then not used.
 //    With `settle`, the first row is held for as many ticks as the ramp needs (plus 1 s
 //    for the filters) before row 0, and those ticks are not written.
 //  - with nan_as_fault, a NaN in a hip_vel_* column latches "non-finite sensor value"
@@ -32,6 +36,7 @@ namespace exotune::replay {
 struct RunOptions {
   double mass_kg = controller::Controller::kDefaultBodyMassKg;
   double loa = 1.0;     // level of assistance requested before the first tick [0, 1]
+                        // (not used when the log has the loa_target/loa_rate_per_s columns)
   bool settle = false;  // start row 0 at the requested level (hold the first row first)
 };
 
@@ -57,6 +62,12 @@ class Replay {
         if (std::isnan(in_.hip_vel_rad_s[s]) && !g.hip_vel_rad_s[s].empty())
           controller_.RaiseFault(controller::Fault::kNonFiniteInput);
       }
+    }
+    // The log's LoA request, applied at the tick boundary when it changes (the daemon
+    // also supervises before it applies commands, so a fault raised above refuses it).
+    if (!g.loa_target.empty() && (i == 0 || g.loa_target[i] != g.loa_target[i - 1] ||
+                                  g.loa_rate_per_s[i] != g.loa_rate_per_s[i - 1])) {
+      controller_.RequestLoa(g.loa_target[i], g.loa_rate_per_s[i]);
     }
     out_ = controller_.Tick(in_, g.dt_s.empty() ? dt_s_ : g.dt_s[i]);
     return out_;

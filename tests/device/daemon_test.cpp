@@ -1,6 +1,7 @@
 // The real exotune-controller daemon in --sim mode, as a process: its flags, the
 // statistics file, SIGTERM (ramp, exit motor mode, exit 0), bad scenario files, and a
 // log recorded with --record-inputs replayed by exotune-design bit for bit.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -10,10 +11,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "subprocess.hpp"
 
@@ -231,6 +234,122 @@ TEST(Daemon, RecordedInputsReplayBitForBit) {
     break;
   }
   if (!proved) GTEST_SKIP() << "three runs stalled within 2 s: no prefix to replay";
+  std::filesystem::remove_all(dir);
+}
+
+// Issue 8: a level of assistance changed during the session (`loa X RATE` on --commands)
+// is in the log (loa_target, loa_rate_per_s): it no longer ends the replayable part, and
+// the replay reproduces tau_cmd bit for bit through the changes.
+TEST(Daemon, RecordedInputsReplayBitForBitThroughLevelChanges) {
+  const std::string dir = TempDir();
+  Write(dir + "/sc.txt", "seed 5\nstand 1\nwalk natural 5\nstairs up 2\nstand 1\n");
+  bool proved = false;
+  for (int attempt = 0; attempt < 3 && !proved; ++attempt) {
+    int in[2];
+    ASSERT_EQ(pipe(in), 0);
+    const pid_t pid = fork();
+    if (pid == 0) {
+      dup2(in[0], 0);
+      close(in[0]);
+      close(in[1]);
+      const int out = open((dir + "/cmd.out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      const int err = open((dir + "/cmd.err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      dup2(out, 1);
+      dup2(err, 2);
+      execl(kExe.c_str(), kExe.c_str(), "--sim", "--scenario", (dir + "/sc.txt").c_str(), "--start",
+            "--loa", "0.5", "--duration", "9", "--commands", "--record-inputs",
+            (dir + "/log.csv").c_str(), "--stats-json", (dir + "/stats.json").c_str(),
+            static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    close(in[0]);
+    // Down while still ramping up (at output.loa_rate_max, 0.1/s), then up more slowly.
+    std::this_thread::sleep_for(std::chrono::milliseconds(3500));
+    const std::string down = "loa 0.2 0.1\n", up = "loa 0.6 0.05\n";
+    ASSERT_EQ(write(in[1], down.data(), down.size()), static_cast<ssize_t>(down.size()));
+    std::this_thread::sleep_for(std::chrono::milliseconds(2000));
+    ASSERT_EQ(write(in[1], up.data(), up.size()), static_cast<ssize_t>(up.size()));
+    close(in[1]);
+    int st = 0;
+    waitpid(pid, &st, 0);
+    ASSERT_TRUE(WIFEXITED(st));
+    ASSERT_EQ(WEXITSTATUS(st), 0);
+    std::ifstream cmd_out(dir + "/cmd.out");
+    const std::string replies((std::istreambuf_iterator<char>(cmd_out)),
+                              std::istreambuf_iterator<char>());
+    std::size_t accepted = 0;
+    for (std::size_t at = 0; (at = replies.find("loa: accepted", at)) != std::string::npos; ++at)
+      ++accepted;
+    ASSERT_EQ(accepted, 2u) << replies;
+
+    const auto j = ReadJson(dir + "/stats.json");
+    const auto rows = j["rows_recorded"].get<std::size_t>();
+    const auto replayable = j["replayable_rows"].get<std::size_t>();
+    EXPECT_GT(rows, 2000u);
+    // The rows where loa_target changes, over the whole log; and, as above, the prefix a
+    // replay reads: the replayable rows before the first loop stall.
+    std::ifstream in_log(dir + "/log.csv");
+    std::ofstream out(dir + "/prefix.csv");
+    std::string line, prev_target;
+    std::size_t row = 0, prefix = 0, col_target = 0;
+    std::vector<std::size_t> changes;
+    bool header = false, stalled = false;
+    double prev_t = -1.0;
+    while (std::getline(in_log, line)) {
+      if (line.empty()) continue;
+      if (line[0] == '#' || !header) {
+        if (line[0] != '#') {
+          header = true;
+          std::stringstream hs(line);
+          std::string name;
+          for (std::size_t c = 0; std::getline(hs, name, ','); ++c) {
+            if (name == "loa_target") col_target = c;
+          }
+        }
+        out << line << "\n";
+        continue;
+      }
+      std::stringstream ss(line);
+      std::string f;
+      for (std::size_t c = 0; std::getline(ss, f, ','); ++c) {
+        if (c != col_target) continue;
+        if (!prev_target.empty() && f != prev_target) changes.push_back(row);
+        prev_target = f;
+      }
+      const double t = std::stod(line.substr(0, line.find(',')));
+      stalled = stalled || (prev_t >= 0.0 && t - prev_t > 0.0079);
+      prev_t = t;
+      if (!stalled && row < replayable) {
+        out << line << "\n";
+        prefix = row + 1;
+      }
+      ++row;
+    }
+    out.close();
+    ASSERT_GT(col_target, 0u) << "the log has a loa_target column";
+    // The two commands, then the shutdown's request for 0 (where the replayable part ends).
+    ASSERT_GE(changes.size(), 2u);
+    if (j["fault"].get<int>() == 0) {
+      EXPECT_GT(replayable, changes[1] + 250) << "the level changes do not end the replayable part";
+    }
+    if (prefix < changes[1] + 250) {
+      std::fprintf(stderr,
+                   "attempt %d: %zu of %zu rows replayable, changes at %zu and %zu, a loop "
+                   "stall %zu rows in\n",
+                   attempt, replayable, rows, changes[0], changes[1], prefix);
+      continue;
+    }
+    const auto rep =
+        exotune::test::Run({kDesign, "replay", "--params",
+                            std::string(EXOTUNE_SOURCE_DIR) + "/assets/profiles/default.json",
+                            "--input", dir + "/prefix.csv", "--out", dir + "/out.csv", "--loa",
+                            "0.5", "--mass", "70", "--rate-tolerance", "1", "--check-recorded"});
+    EXPECT_EQ(rep.status, 0) << rep.err;
+    EXPECT_NE(rep.err.find("reproduced bit-for-bit"), std::string::npos) << rep.err;
+    EXPECT_NE(rep.err.find("--loa is ignored"), std::string::npos) << rep.err;
+    proved = true;
+  }
+  if (!proved) GTEST_SKIP() << "three runs stalled before the level changes: nothing to replay";
   std::filesystem::remove_all(dir);
 }
 

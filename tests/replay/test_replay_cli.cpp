@@ -123,6 +123,33 @@ TEST_F(ReplayCli, WithoutParamsItUsesTheDefaultsAndSaysSo) {
   EXPECT_TRUE(Contains(r.err, "defaults")) << r.err;
 }
 
+// A log with the LoA request columns: the level follows them; --loa is ignored, saying so.
+TEST_F(ReplayCli, LoaColumnsOverrideLoaWithANoteAndBadOnesExitWith2) {
+  std::vector<std::string> cols = kWalkColumns;
+  cols.insert(cols.end(), {"loa_target", "loa_rate_per_s"});
+  auto log = [&](const std::string& bad_rate) {
+    return test::MakeLog(cols, 500, [&](const std::string& c, int i) {
+      if (c == "loa_target") return std::string(i < 250 ? "0.3" : "0.02");
+      if (c == "loa_rate_per_s") return i == 400 && !bad_rate.empty() ? bad_rate : "0.1";
+      return WalkValue(c, i, 0.35);
+    });
+  };
+  auto r = Replay(log(""), {"--loa", "0.9"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(Contains(r.err, "--loa is ignored")) << r.err;
+  const auto out = test::ReadCsv(F("out.csv"));
+  EXPECT_NEAR(out["loa"][249], 0.1 * 0.004 * 250, 1e-12);       // ramping up to 0.3
+  EXPECT_NEAR(out["loa"][299], 0.1 - 0.1 * 0.004 * 50, 1e-12);  // now ramping down to 0.02
+  EXPECT_EQ(out["loa_target"][249], 0.3);
+  EXPECT_EQ(out["loa_target"][250], 0.02);
+  r = Replay(log(""));
+  EXPECT_FALSE(Contains(r.err, "--loa")) << r.err;
+  r = Replay(log("0"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(Contains(r.err, "line 402, column 'loa_rate_per_s': ramp rate must be positive"))
+      << r.err;
+}
+
 TEST_F(ReplayCli, MissingColumnExitsWith2AndNamesIt) {
   std::vector<std::string> cols = kWalkColumns;
   cols.erase(cols.begin() + 3);  // torso_rad

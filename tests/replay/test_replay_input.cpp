@@ -277,5 +277,52 @@ TEST(ReplayInput, ReadsAFileAndNamesItInErrors) {
   }
 }
 
+// loa_target / loa_rate_per_s: optional, together, and checked (never excused by
+// --nan-as-fault: they are requests, not sensor values).
+TEST(ReplayInput, LoaColumnsAreReadAndEachBadValueNamesLineAndColumn) {
+  std::vector<std::string> cols = kMinimal;
+  cols.insert(cols.end(), {"loa_rate_per_s", "loa_target"});
+  auto with = [&](const std::string& target, const std::string& rate, int bad_row) {
+    return MakeLog(cols, 6, [&](const std::string& c, int i) {
+      if (c == "loa_target") return i == bad_row ? target : std::string("0.5");
+      if (c == "loa_rate_per_s") return i == bad_row ? rate : std::string("0.1");
+      return Pose(c, i);
+    });
+  };
+  const auto log = ParseInputLog(with("0.25", "0.05", 3), "log.csv", {});
+  ASSERT_TRUE(log.has_loa());
+  EXPECT_EQ(log.loa_target[2], 0.5);
+  EXPECT_EQ(log.loa_target[3], 0.25);
+  EXPECT_EQ(log.loa_rate_per_s[3], 0.05);
+  EXPECT_FALSE(ParseInputLog(MakeLog(kMinimal, 3, Pose), "log.csv", {}).has_loa());
+
+  struct Case {
+    std::string target, rate, column, what;
+  };
+  for (const Case& c : std::vector<Case>{
+           {"1.5", "0.1", "loa_target", "level of assistance must be in [0, 1], got 1.5"},
+           {"-0.1", "0.1", "loa_target", "level of assistance must be in [0, 1], got -0.1"},
+           {"nan", "0.1", "loa_target", "non-finite value"},
+           {"0.5", "0", "loa_rate_per_s", "ramp rate must be positive, got 0"},
+           {"0.5", "-1", "loa_rate_per_s", "ramp rate must be positive, got -1"},
+           {"0.5", "inf", "loa_rate_per_s", "non-finite value"}}) {
+    ReadOptions o;
+    o.nan_as_fault = true;
+    const auto e = ErrorOf(with(c.target, c.rate, 4), o);
+    EXPECT_EQ(e.line(), 6u) << c.target << " " << c.rate;  // header is line 1, row 4 line 6
+    EXPECT_EQ(e.column(), c.column);
+    EXPECT_EQ(std::string(e.what()), "log.csv line 6, column '" + c.column + "': " + c.what);
+  }
+  // One without the other is an error on the header line, naming the missing one.
+  std::vector<std::string> half = kMinimal;
+  half.push_back("loa_target");
+  const auto e = ErrorOf(MakeLog(half, 3, [](const std::string& c, int i) {
+    return c == "loa_target" ? std::string("0.5") : Pose(c, i);
+  }));
+  EXPECT_EQ(e.line(), 1u);
+  EXPECT_EQ(e.column(), "loa_rate_per_s");
+  EXPECT_NE(std::string(e.what()).find("come together"), std::string::npos) << e.what();
+}
+
 }  // namespace
 }  // namespace exotune::replay

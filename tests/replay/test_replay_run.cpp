@@ -249,6 +249,7 @@ TEST(ReplayRun, ALogRecordedWithTheWriterReplaysBitForBit) {
   ctl::Controller daemon(250.0, params);
   ASSERT_TRUE(daemon.SetBodyMass(63.5));
   daemon.RequestLoa(0.8, params[ParamId::kOutLoaRateMax]);
+  bool lowered = false;
 
   char buf[4096];
   std::string text(buf, FormatRecordHeader(250.0, buf, sizeof buf));
@@ -274,8 +275,11 @@ TEST(ReplayRun, ALogRecordedWithTheWriterReplaysBitForBit) {
     in.torso.valid = true;
     in.torso.t_sample_us = t_us;
     const double dt_s = static_cast<double>(step_us) * 1e-6;
+    // The console changes the level mid-session, between two ticks.
+    if (k == 3000) lowered = !daemon.RequestLoa(0.35, 0.05).refused;
+    const LoaRequest loa{daemon.loa_target(), daemon.loa_rate_per_s()};
     const auto out = daemon.Tick(in, dt_s);
-    const std::size_t n = FormatRecordRow(in, dt_s, out, buf, sizeof buf);
+    const std::size_t n = FormatRecordRow(in, dt_s, loa, out, buf, sizeof buf);
     ASSERT_GT(n, 0u);
     text.append(buf, n);
   }
@@ -284,16 +288,72 @@ TEST(ReplayRun, ALogRecordedWithTheWriterReplaysBitForBit) {
   ASSERT_EQ(log.rows, static_cast<std::size_t>(kTicks));
   EXPECT_TRUE(log.rate_declared);
   EXPECT_EQ(log.rate_hz, 250.0);
-  Replay replay(log, params, Options(63.5, 0.8));
+  ASSERT_TRUE(lowered);
+  ASSERT_TRUE(log.has_loa());
+  // The level comes from the log's columns: the options' 1.0 is not used.
+  Replay replay(log, params, Options(63.5, 1.0));
   std::size_t strikes = 0;
   for (std::size_t i = 0; i < log.rows; ++i) {
     const auto& o = replay.Step(i);
     strikes += o.side[0].heel_strike;
+    if (i == 2999) {
+      ASSERT_EQ(o.loa_target, 0.8);
+    }
+    if (i == 3000) {
+      ASSERT_EQ(o.loa_target, 0.35);
+    }
     ASSERT_EQ(o.side[0].tau_cmd_Nm, log.recorded_tau_cmd_Nm[0][i]) << "row " << i;
     ASSERT_EQ(o.side[1].tau_cmd_Nm, log.recorded_tau_cmd_Nm[1][i]) << "row " << i;
   }
   EXPECT_GT(strikes, 5u);  // the detector ran (the round trip covers it)
   EXPECT_EQ(replay.controller().fault(), ctl::Fault::kNone);
+}
+
+// loa_target / loa_rate_per_s: the request is made before row 0 and again where the pair
+// changes; the level ramps toward it at the (clamped) rate, computed here tick by tick.
+TEST(ReplayRun, TheLogsLoaRequestIsAppliedWhereItChanges) {
+  const double rate_max = kDefaults[ParamId::kOutLoaRateMax];
+  auto request = [&](int i) -> std::pair<double, double> {
+    if (i < 200) return {0.05, rate_max};        // up to 0.05 in 0.5 s (at 0.1/s)
+    if (i < 400) return {0.02, 0.5 * rate_max};  // down to 0.02 at half the rate
+    return {0.03, 10.0};                         // up again; 10/s is clamped to the maximum
+  };
+  const auto log = PoseLog(Pose{}, 600, {"loa_target", "loa_rate_per_s"},
+                           [&](const std::string& c, int i) -> std::string {
+                             if (c == "loa_target") return test::Num(request(i).first);
+                             if (c == "loa_rate_per_s") return test::Num(request(i).second);
+                             return "";
+                           });
+  ASSERT_TRUE(log.has_loa());
+  Replay replay(log, kDefaults, Options(70.0, 1.0));  // --loa 1 is not used
+  double loa = 0.0;
+  for (std::size_t i = 0; i < log.rows; ++i) {
+    const auto& o = replay.Step(i);
+    const auto [target, rate] = request(static_cast<int>(i));
+    const double step = std::min(rate, rate_max) * test::kDt_s;
+    loa += std::clamp(target - loa, -step, step);
+    ASSERT_NEAR(o.loa, loa, kTol) << "row " << i;
+    ASSERT_EQ(o.loa_target, target) << "row " << i;
+    ASSERT_NEAR(o.side[0].tau_scaled_Nm, o.side[0].tau_act * 70.0 * o.loa, kTol) << "row " << i;
+    if (i == 199 || i == 399) {
+      EXPECT_NEAR(o.loa, target, kTol) << "reached by row " << i;
+    }
+  }
+  EXPECT_NEAR(loa, 0.03, kTol);
+  EXPECT_LT(replay.controller().loa(), 0.05 + kTol);  // never the options' level
+}
+
+// With --settle, the first row is held until the log's first requested level is reached.
+TEST(ReplayRun, SettleRampsToTheLogsFirstRequest) {
+  const auto log = PoseLog(Pose{}, 10, {"loa_target", "loa_rate_per_s"},
+                           [&](const std::string& c, int) -> std::string {
+                             if (c == "loa_target") return "0.2";
+                             if (c == "loa_rate_per_s") return "0.1";
+                             return "";
+                           });
+  Replay replay(log, kDefaults, Options(70.0, 1.0, true));
+  EXPECT_EQ(replay.settle_ticks(), static_cast<std::size_t>(std::ceil((2.0 + 1.0) / 0.004)));
+  EXPECT_NEAR(replay.Step(0).loa, 0.2, kTol);
 }
 
 TEST(ReplayOutput, HeaderHasTimeFirstAndEveryIntermediateWithUnits) {

@@ -670,9 +670,12 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
   {
     std::uint32_t expected = kPending;
     if (slot_state_.compare_exchange_strong(expected, kClaimed, std::memory_order_acq_rel)) {
+      // Start and a level change reach the law only through RequestLoa, which the log
+      // carries (loa_target, loa_rate_per_s: the request in effect when the tick began);
+      // calibration does not touch the law.
       const auto k = slot_.kind;
       if (k != Command::Kind::kCalibrate && k != Command::Kind::kSetCalibration &&
-          (k != Command::Kind::kStart || rows_recorded_ > 0))
+          k != Command::Kind::kStart && k != Command::Kind::kSetLoa)
         BreakReplay();
       result_ = Apply(slot_, now_us);
       result_.t_us = now_us;
@@ -729,6 +732,12 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
   in.estop = estop;
   controller::ControllerOutput out{};
   const bool law_runs = law_started_ && LawRunsIn(state_);
+  // The request the law ticks with, for the record. Before any request the rate is 0:
+  // recorded as 0 at output.loa_rate_max, which a replay requests to the same effect (a
+  // level of 0 needs no ramp, and the next request sets both).
+  const double rec_loa_target = law_.loa_target();
+  const double rec_loa_rate =
+      law_.loa_rate_per_s() > 0.0 ? law_.loa_rate_per_s() : law_.params()[ParamId::kOutLoaRateMax];
   if (law_runs) {
     out = law_.Tick(in, dt);
     last_out_ = out;
@@ -857,6 +866,8 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
     row.input = in;
     row.dt_s = dt;
     row.tau_cmd_Nm = {out.side[0].tau_cmd_Nm, out.side[1].tau_cmd_Nm};
+    row.loa_target = rec_loa_target;
+    row.loa_rate_per_s = rec_loa_rate;
     record_->TryPush(row);
     ++rows_recorded_;
   }

@@ -174,6 +174,8 @@ struct RecordRow {
   controller::ControllerInput input{};
   double dt_s = 0.0;
   std::array<double, 2> tau_cmd_Nm{};
+  // The law's level-of-assistance request when the tick began (app/design/REPLAY.md).
+  double loa_target = 0.0, loa_rate_per_s = 0.0;
 };
 using RecordQueue = SpscQueue<RecordRow, 8192>;  // about 33 s at 250 Hz
 
@@ -235,9 +237,11 @@ struct RuntimeStatus {
   double can_passive_s = 0.0;
   std::uint64_t can_error_frames = 0;
   // Recorded rows a replay reproduces bit for bit: those before the first event the log
-  // does not carry (a command that changed the law, a fault raised from outside the law,
-  // a stop). All rows are recorded; rows after this one show what happened but a replay
-  // of them diverges (app/design/REPLAY.md "Recording").
+  // does not carry (a command that changed the law other than through its level of
+  // assistance, a fault raised from outside the law, a stop). Start and a level change
+  // are carried (the loa_target and loa_rate_per_s columns). All rows are recorded; rows
+  // after this one show what happened but a replay of them diverges (app/design/REPLAY.md
+  // "Recording").
   std::uint64_t rows_recorded = 0, replayable_rows = 0;
 };
 

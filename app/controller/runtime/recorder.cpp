@@ -39,7 +39,8 @@ void InputRecorder::Drain() {
   while (queue_->TryPop(&row)) {
     o.side[0].tau_cmd_Nm = row.tau_cmd_Nm[0];
     o.side[1].tau_cmd_Nm = row.tau_cmd_Nm[1];
-    const std::size_t n = replay::FormatRecordRow(row.input, row.dt_s, o, line, sizeof line);
+    const std::size_t n = replay::FormatRecordRow(
+        row.input, row.dt_s, {row.loa_target, row.loa_rate_per_s}, o, line, sizeof line);
     out.insert(out.end(), line, line + n);
     ++rows_;
   }

@@ -140,6 +140,10 @@ class Controller {
   void RaiseFault(Fault f);
   Fault fault() const { return fault_; }
   double loa() const { return loa_; }
+  // The request in effect: what the last accepted RequestLoa set (target 0 again after
+  // a fault latched or was cleared; rate 0 before any request).
+  double loa_target() const { return loa_target_; }
+  double loa_rate_per_s() const { return loa_rate_; }
 
   // Forget all filter and detector memory (as at power-up); keeps params and mass.
   void Reset();
