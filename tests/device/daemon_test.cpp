@@ -259,7 +259,9 @@ TEST(Daemon, RecordedInputsReplayBitForBitThroughLevelChanges) {
       execl(kExe.c_str(), kExe.c_str(), "--sim", "--scenario", (dir + "/sc.txt").c_str(), "--start",
             "--loa", "0.5", "--duration", "9", "--commands", "--record-inputs",
             (dir + "/log.csv").c_str(), "--stats-json", (dir + "/stats.json").c_str(),
-            static_cast<char*>(nullptr));
+            // A stall (slow sanitizer builds, a loaded VM) must not latch the overrun
+            // fault and refuse the second level change: stalls are handled below.
+            "--overrun-fault-ms", "500", static_cast<char*>(nullptr));
       _exit(127);
     }
     close(in[0]);
