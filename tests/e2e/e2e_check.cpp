@@ -147,7 +147,8 @@ int main(int argc, char** argv) {
   double peak = 0.0;
   for (std::size_t i = 0; i < tel.size(); ++i) {
     if (i && tel[i].t_us <= tel[i - 1].t_us) ordered = false;
-    peak = std::max(peak, -static_cast<double>(tel[i].side[0].tau_cmd_Nm));
+    for (const auto& side : tel[i].side)  // the auto-ramp holds on either side's peak
+      peak = std::max(peak, -static_cast<double>(side.tau_cmd_Nm));
   }
   Check(ordered, "recorded samples are in time order");
   Check(peak >= 10.0, "the recording holds the auto-ramp's torque (peak extension " +
