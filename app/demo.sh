@@ -65,9 +65,10 @@ trap stop_all EXIT
 trap 'echo; echo "Ctrl-C: stopping the console and the device"; exit 130' INT TERM
 
 con_args=(--device "$DEVICE" --domain "$DOMAIN" --pki "$PKI" --wait 20)
-[ -n "$DURATION" ] && con_args+=(--duration "$DURATION")
 if [ -n "${DISPLAY:-}" ]; then
   echo "== the console in a window (close it, or Ctrl-C, to stop) =="
+  # --duration S ends the window by itself (the scripted run below ends with its script).
+  [ -n "$DURATION" ] && con_args+=(--duration "$DURATION")
   "$BIN/exotune" "${con_args[@]}" &
   CON_PID=$!
   wait "$CON_PID" || true
