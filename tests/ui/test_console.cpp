@@ -5,6 +5,7 @@
 #include <exotune/io/normative_csv.hpp>
 
 #include "console_app.hpp"
+#include "console_rig.hpp"
 #include "local_sim_source.hpp"
 #include "record_store.hpp"
 
@@ -14,31 +15,17 @@ namespace {
 using controller::ParamId;
 namespace in = ui::intent;
 
-constexpr double kFrame_s = 1.0 / 60.0;
+using testing::ConsoleRig;
+using testing::kFrame_s;
+using testing::Normative;
 
-const std::vector<controller::NormativeActivity>& Normative() {
-  static const auto data = io::ReadNormativeDir(EXOTUNE_SOURCE_DIR "/assets/normative");
-  return data;
-}
-
-struct Rig {
-  LocalSimSource device{Normative()};
-  MemoryStore store;
-  ConsoleApp app{device, store, Normative()};
-  double t = 0.0;
-  void Run(double seconds) {
-    for (double end = t + seconds; t < end;) {
-      t += kFrame_s;
-      app.Update(t);
-    }
-  }
-  template <class T>
-  void Do(T intent) {
-    ui::UiIntents i;
-    i.Push(std::move(intent));
-    app.Execute(i);
-  }
-  double Q(const char* name) { return *app.Query(name); }
+// The rig with the memory store (events read back from it).
+struct MemoryHolder {
+  MemoryStore memory;
+};
+struct Rig : MemoryHolder, ConsoleRig {
+  Rig() : ConsoleRig(memory) {}
+  MemoryStore& store = memory;
 };
 
 TEST(Console, ConnectsToTheOnlyDeviceAndLabelsItASimulation) {

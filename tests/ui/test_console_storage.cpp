@@ -11,6 +11,7 @@
 
 #include "../storage/storage_test_util.hpp"
 #include "console_app.hpp"
+#include "console_rig.hpp"
 #include "local_sim_source.hpp"
 #include "storage_record_store.hpp"
 
@@ -24,12 +25,7 @@ using storage::testing::WriteBytes;
 namespace in = ui::intent;
 namespace st = exotune::storage;
 
-constexpr double kFrame_s = 1.0 / 60.0;
-
-const std::vector<controller::NormativeActivity>& Normative() {
-  static const auto data = io::ReadNormativeDir(EXOTUNE_SOURCE_DIR "/assets/normative");
-  return data;
-}
+using testing::Normative;
 
 std::unique_ptr<StorageRecordStore> OpenAdapter(const std::string& path,
                                                 const std::string& export_dir = "") {
@@ -220,24 +216,8 @@ TEST(StorageRecordStore, ASaveAfterAnotherConsoleSavedIsAConflictAndTheNextSaveB
   EXPECT_EQ(v[2].source, "console:from-v1");  // the console's own origin is kept
 }
 
-struct Rig {
-  explicit Rig(RecordStore& s) : store(s) {}
-  LocalSimSource device{Normative()};
-  RecordStore& store;
-  ConsoleApp app{device, store, Normative()};
-  double t = 0.0;
-  void Run(double seconds) {
-    for (double end = t + seconds; t < end;) {
-      t += kFrame_s;
-      app.Update(t);
-    }
-  }
-  template <class T>
-  void Do(T intent) {
-    ui::UiIntents i;
-    i.Push(std::move(intent));
-    app.Execute(i);
-  }
+struct Rig : testing::ConsoleRig {
+  explicit Rig(RecordStore& s) : ConsoleRig(s) {}
 };
 
 TEST(ConsoleWithDatabase, RecordsTheSessionAndAnApplyAsAProfileVersionInTheFile) {
