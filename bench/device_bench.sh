@@ -9,9 +9,15 @@
 #   device.overruns                  ticks at 250 Hz whose work ended after the next deadline
 #   device.cpu_pct                   the daemon's CPU at 250 Hz, % of one core (the whole
 #                                    process: loop, simulated exoskeleton, main thread)
-# plus companions (loop thread alone, wake latency, compute time). The runs are
-# sequential (about 2 x SECONDS + 5 s): running them together would measure each other.
-# The loop asks for SCHED_FIFO and mlockall; the figures say whether it got them.
+# plus companions (loop thread alone, wake latency, compute time), and the machine's own
+# baseline, measured by cyclictest (rt-tests) with the same 4 ms period and length:
+#   device.machine_wake_latency_p99_us   cyclictest wake latency p99 [us]
+#   device.machine_wake_latency_max_us   its worst wake-up [us]
+#   device.machine_stalls_over_period    wake-ups later than one 4 ms period: a loop on
+#                                        this machine cannot have fewer overruns than this
+# The runs are sequential (about 3 x SECONDS + 5 s): running them together would measure
+# each other. The loop asks for SCHED_FIFO and mlockall; the figures say whether it got
+# them (cyclictest asks for the same).
 set -euo pipefail
 BIN="${1:?usage: device_bench.sh BIN_DIR [SECONDS]}"
 SECS="${2:-60}"
@@ -26,10 +32,38 @@ run() {  # $1 rate, $2 output json
 }
 run 250 "$WORK/250.json"
 run 1000 "$WORK/1k.json"
-python3 - "$WORK/250.json" "$WORK/1k.json" <<'PY'
+if command -v cyclictest >/dev/null; then
+  # -m mlockall, -p 80 SCHED_FIFO (as the daemon asks), -i 4000 us, histogram to 100 ms.
+  cyclictest -m -p 80 -i 4000 -l $((SECS * 250)) -h 100000 -q >"$WORK/cyclic.txt" 2>&1 ||
+    { cat "$WORK/cyclic.txt" >&2; echo "device_bench: cyclictest failed" >&2; exit 1; }
+else
+  echo "device_bench: cyclictest (rt-tests) missing; ./exotune setup installs it" >&2
+  : >"$WORK/cyclic.txt"
+fi
+python3 - "$WORK/250.json" "$WORK/1k.json" "$WORK/cyclic.txt" <<'PY'
 import json, sys
 a = json.load(open(sys.argv[1]))
 b = json.load(open(sys.argv[2]))
+hist = []  # (latency us, count) from cyclictest's histogram
+for line in open(sys.argv[3]):
+    f = line.split()
+    if len(f) >= 2 and f[0].isdigit() and f[1].isdigit() and int(f[1]) > 0:
+        hist.append((int(f[0]), int(f[1])))
+if hist:
+    total = sum(c for _, c in hist)
+    seen, p99 = 0, None
+    for lat, c in hist:
+        seen += c
+        if p99 is None and seen >= 0.99 * total:
+            p99 = lat
+    overflow = 0
+    for line in open(sys.argv[3]):
+        if line.startswith("# Histogram Overflows:"):
+            overflow = int(line.split(":")[1].split()[0])
+    print(f"device.machine_wake_latency_p99_us {p99}")
+    worst = [l for l in open(sys.argv[3]) if l.startswith("# Max Latencies:")]
+    print(f"device.machine_wake_latency_max_us {int(worst[0].split(':')[1].split()[0]) if worst else hist[-1][0]}")
+    print(f"device.machine_stalls_over_period {sum(c for l, c in hist if l > 4000) + overflow}")
 print(f"device.loop_jitter_p99_us {a['jitter_us']['p99']:.0f}")
 print(f"device.loop_jitter_p99_us_1khz {b['jitter_us']['p99']:.0f}")
 print(f"device.overruns {a['overruns']}")
