@@ -19,3 +19,39 @@ add_test(NAME arch.readme_param_table_current
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/readme_sections.sh ${CMAKE_BINARY_DIR}/bin
           ${CMAKE_SOURCE_DIR}/README.md)
 set_tests_properties(arch.readme_param_table_current PROPERTIES LABELS unit)
+
+# The libraries above the law keep to their own dependencies too. Each rule lists what
+# the library may link and include; anything else (DDS, the UI, devices, another part)
+# fails its test. storage: the parameter table and its file format, SQLite, plus
+# nlohmann-json (event payloads, profile export) and zlib (telemetry chunks).
+function(exotune_dep_rule name target dirs allowed_libs allowed_includes)
+  if(NOT TARGET ${target})
+    return()
+  endif()
+  get_target_property(_l ${target} LINK_LIBRARIES)
+  string(REPLACE ";" "," _l "${_l}")
+  set(_args -DNAME=${target} -DLIBS=${_l} -DDIRS=${dirs} -DALLOWED_LIBS=${allowed_libs}
+            -DALLOWED_INCLUDES=${allowed_includes})
+  add_test(NAME arch.${name}_layering
+    COMMAND ${CMAKE_COMMAND} ${_args} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_deps.cmake)
+  set_tests_properties(arch.${name}_layering PROPERTIES LABELS unit)
+  # The same rule with one planted include of another part must fail.
+  add_test(NAME arch.${name}_layering_catches_violation
+    COMMAND ${CMAKE_COMMAND} ${_args} -DEXTRA=${CMAKE_CURRENT_SOURCE_DIR}/bad_dep.hpp.txt
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/check_deps.cmake)
+  set_tests_properties(arch.${name}_layering_catches_violation PROPERTIES LABELS unit
+    WILL_FAIL TRUE)
+endfunction()
+set(_posix "^(unistd|fcntl|errno|time)\\.h$,^sys/(stat|types)\\.h$")
+exotune_dep_rule(params_io exotune_params_io
+  "${CMAKE_SOURCE_DIR}/controller/io"
+  "exotune_controller,nlohmann_json::nlohmann_json"
+  "^exotune/(controller|io)/,^nlohmann/json\\.hpp$,${_posix}")
+exotune_dep_rule(design exotune_design
+  "${CMAKE_SOURCE_DIR}/controller/design"
+  "exotune_controller,NLopt::nlopt"
+  "^exotune/(controller|design)/,^nlopt\\.hpp$")
+exotune_dep_rule(storage exotune_storage
+  "${CMAKE_SOURCE_DIR}/storage/include,${CMAKE_SOURCE_DIR}/storage/src"
+  "exotune_controller,exotune::params_io,nlohmann_json::nlohmann_json,SQLite::SQLite3,ZLIB::ZLIB"
+  "^exotune/(controller|io|storage)/,^nlohmann/json\\.hpp$,^sqlite3\\.h$,^zlib\\.h$,${_posix}")
