@@ -292,7 +292,11 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version print and exit 0; every other parse error is a usage error,
+    // exit 2 as documented (CLI11's own codes, 104-114, would collide with nothing but
+    // tell a script nothing either).
+    const int printed = app.exit(e);
+    return printed == 0 ? 0 : 2;
   }
 
   try {

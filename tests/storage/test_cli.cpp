@@ -150,9 +150,13 @@ TEST_F(CliTest, ErrorsAreClearAndExitCodesDistinguishThem) {
   r = RunDb(Db() + " import-profile P01 " + dir_.File("bad.json"));
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.out.find("output.torque_limit"), std::string::npos) << r.out;
-  // Usage errors.
-  EXPECT_NE(RunDb(Db()).code, 0);  // no command
-  EXPECT_NE(RunDb(Db() + " diff P01 1").code, 0);
+  // Usage errors: exit 2, whatever the parser's complaint.
+  EXPECT_EQ(RunDb(Db()).code, 2);                              // no command
+  EXPECT_EQ(RunDb(Db() + " frobnicate").code, 2);              // unknown command
+  EXPECT_EQ(RunDb(Db() + " diff P01 1").code, 2);              // missing argument
+  EXPECT_EQ(RunDb(Db() + " diff P01 one two").code, 2);        // not a number
+  EXPECT_EQ(RunDb(Db() + " export-session 1 --csv").code, 2);  // option without its value
+  EXPECT_EQ(RunDb("--help").code, 0);
 }
 
 }  // namespace
