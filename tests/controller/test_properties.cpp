@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "test_util.hpp"
@@ -47,6 +48,9 @@ TEST_P(RandomSequences, OutputFiniteBoundedSlewAndRampRespected) {
   double prev_loa = 0.0;
   Fault prev_fault = Fault::kNone;
   const int nan_at = 1000 + int(u(g) * 800);
+  // Every channel and kind is covered across the 40 seeds (seed % 6, seed / 6 % 3).
+  const int nan_channel = GetParam() % 6;
+  const int nan_kind = (GetParam() / 6) % 3;
   int faulted_ticks = 0;
   for (int k = 0; k < 2500; ++k) {
     if (k % 300 == 0) c.RequestLoa(u(g), 0.01 + u(g));
@@ -56,7 +60,33 @@ TEST_P(RandomSequences, OutputFiniteBoundedSlewAndRampRespected) {
     in.thigh[0].accel_normal_mps2 = al.Next(g);
     in.thigh[1].accel_normal_mps2 = ar.Next(g);
     in.torso.accel_vertical_mps2 = av.Next(g);
-    if (k == nan_at) in.thigh[int(u(g) * 2) % 2].angle_rad = std::nan("");
+    if (k >= nan_at && k < nan_at + 3) {
+      // NaN or an infinity in any one sensor channel, for a few ticks (a glitch), then
+      // finite again: the fault stays latched.
+      const double bad = nan_kind == 0   ? std::nan("")
+                         : nan_kind == 1 ? std::numeric_limits<double>::infinity()
+                                         : -std::numeric_limits<double>::infinity();
+      switch (nan_channel) {
+        case 0:
+          in.thigh[0].angle_rad = bad;
+          break;
+        case 1:
+          in.thigh[1].angle_rad = bad;
+          break;
+        case 2:
+          in.torso.angle_rad = bad;
+          break;
+        case 3:
+          in.thigh[0].accel_normal_mps2 = bad;
+          break;
+        case 4:
+          in.thigh[1].accel_normal_mps2 = bad;
+          break;
+        default:
+          in.torso.accel_vertical_mps2 = bad;
+          break;
+      }
+    }
     const auto o = c.Tick(in, kDt_s);
     for (std::size_t i = 0; i < 2; ++i) {
       const double t = o.side[i].tau_cmd_Nm;
@@ -73,7 +103,8 @@ TEST_P(RandomSequences, OutputFiniteBoundedSlewAndRampRespected) {
     ASSERT_LE(std::abs(o.loa - prev_loa), loa_rate * kDt_s + 1e-12) << "tick " << k;
     prev_loa = o.loa;
     if (k >= nan_at) {
-      ASSERT_EQ(o.fault, Fault::kNonFiniteInput);
+      ASSERT_EQ(o.fault, Fault::kNonFiniteInput)
+          << "channel " << nan_channel << " kind " << nan_kind;
       ++faulted_ticks;
       if (faulted_ticks > int(p[ParamId::kSafetyFaultRamp] / kDt_s) + 1) {
         ASSERT_EQ(o.side[0].tau_cmd_Nm, 0.0);
