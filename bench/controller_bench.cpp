@@ -1,7 +1,8 @@
 // One bilateral tick of the law (Google Benchmark), and the allocations it makes.
-// Prints `controller.tick_ns` and `controller.allocations_per_tick` lines after the
-// benchmark table when run with --figures.
+// With --figures, prints `controller.tick_ns` (the median of BM_BilateralTick's nine
+// repetitions) and `controller.allocations_per_tick` lines after the benchmark table.
 #include <benchmark/benchmark.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -9,7 +10,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <ctime>
 #include <exotune/controller/controller.hpp>
 #include <new>
 #include <vector>
@@ -65,33 +65,21 @@ void BM_BilateralTick(benchmark::State& state) {
 }
 BENCHMARK(BM_BilateralTick)->Repetitions(9)->ReportAggregatesOnly(true);
 
-double MedianTickNs() {
-  // Our own measurement for the figure: median over 21 batches of 20,000 ticks.
-  ctl::ParamSet p = ctl::ParamSet::Defaults();
-  ctl::Controller c(250.0, p);
-  c.SetBodyMass(70.0);
-  c.RequestLoa(0.5, 0.1);
-  auto stream = MakeStream();
-  std::vector<double> batches;
-  std::uint64_t k = 0;
-  double sink = 0.0;
-  for (int b = 0; b < 21; ++b) {
-    timespec a{}, z{};
-    clock_gettime(CLOCK_MONOTONIC, &a);
-    for (int i = 0; i < 20000; ++i, ++k) {
-      auto& in = stream[k % stream.size()];
-      const std::uint64_t t = 1000000 + k * 4000;
-      in.t_us = in.thigh[0].t_sample_us = in.thigh[1].t_sample_us = in.torso.t_sample_us = t;
-      sink += c.Tick(in, 0.004).side[0].tau_cmd_Nm;
+// Keeps the median aggregate of BM_BilateralTick (9 repetitions) for the figure while
+// the console reporter prints the usual table.
+class FigureReporter : public benchmark::ConsoleReporter {
+ public:
+  FigureReporter() : ConsoleReporter(isatty(fileno(stdout)) ? OO_ColorTabular : OO_Tabular) {}
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const auto& r : runs) {
+      if (r.run_type == Run::RT_Aggregate && r.aggregate_name == "median" &&
+          r.benchmark_name().rfind("BM_BilateralTick", 0) == 0)
+        median_ns = r.GetAdjustedRealTime();  // the benchmark's time unit is ns
     }
-    clock_gettime(CLOCK_MONOTONIC, &z);
-    batches.push_back((double(z.tv_sec - a.tv_sec) * 1e9 + double(z.tv_nsec - a.tv_nsec)) /
-                      20000.0);
+    ConsoleReporter::ReportRuns(runs);
   }
-  benchmark::DoNotOptimize(sink);
-  std::sort(batches.begin(), batches.end());
-  return batches[batches.size() / 2];
-}
+  double median_ns = std::nan("");
+};
 
 double AllocationsPerTick() {
   ctl::Controller c(250.0);
@@ -126,7 +114,14 @@ int main(int argc, char** argv) {
     benchmark::Shutdown();
     return 0;
   }
-  std::printf("controller.tick_ns %.1f\n", MedianTickNs());
+  FigureReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
+  if (!std::isfinite(reporter.median_ns)) {
+    std::fprintf(stderr, "controller_bench: BM_BilateralTick reported no median\n");
+    return 1;
+  }
+  std::printf("controller.tick_ns %.1f\n", reporter.median_ns);
   std::printf("controller.allocations_per_tick %.6f\n", AllocationsPerTick());
   return 0;
 }
