@@ -2,11 +2,13 @@
 // the connection stays usable, and the session writer keeps the session going in memory.
 #include <gtest/gtest.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <exotune/storage/session_writer.hpp>
 #include <exotune/storage/store.hpp>
+#include <filesystem>
 
 #include "storage_test_util.hpp"
 
@@ -153,8 +155,26 @@ TEST(ReadOnly, OpenedReadOnlyReadsWorkWritesFailClearlyFileUnchanged) {
   EXPECT_EQ(ReadBytes(path), before);
 }
 
+// 0 when a write-protected database opens read-only, reads, and refuses a write with
+// kReadOnly; otherwise the number of the step that went wrong.
+int CheckWriteProtected(const std::string& path) {
+  try {
+    auto s = Store::Open(path, TestOptions());
+    if (!s.read_only()) return 1;
+    if (s.ListParticipants().size() != 1u) return 2;
+    try {
+      s.AddParticipant(MakeParticipant("P02"));
+      return 3;
+    } catch (const StorageError& e) {
+      if (e.kind() != ErrorKind::kReadOnly) return 4;
+    }
+    return 0;
+  } catch (...) {
+    return 5;
+  }
+}
+
 TEST(ReadOnly, AWriteProtectedFileOpensReadOnly) {
-  if (::geteuid() == 0) GTEST_SKIP() << "root ignores file permissions";
   TempDir dir;
   const auto path = dir.File("wp.db");
   {
@@ -162,15 +182,28 @@ TEST(ReadOnly, AWriteProtectedFileOpensReadOnly) {
     s.AddParticipant(MakeParticipant("P01"));
   }
   ASSERT_EQ(::chmod(path.c_str(), 0444), 0);
-  auto s = Store::Open(path, TestOptions());
-  EXPECT_TRUE(s.read_only());
-  EXPECT_EQ(s.ListParticipants().size(), 1u);
-  try {
-    s.AddParticipant(MakeParticipant("P02"));
-    FAIL();
-  } catch (const StorageError& e) {
-    EXPECT_EQ(e.kind(), ErrorKind::kReadOnly);
+  if (::geteuid() != 0) {
+    EXPECT_EQ(CheckWriteProtected(path), 0);
+    return;
   }
+  // Root ignores file permissions, so as root (CI) the check runs in a child that has
+  // dropped to the unprivileged user nobody (65534), who is given the folder and file.
+  constexpr uid_t kNobody = 65534;
+  ASSERT_EQ(::chown(dir.path().c_str(), kNobody, kNobody), 0);
+  for (const auto& e : std::filesystem::directory_iterator(dir.path()))
+    ASSERT_EQ(::chown(e.path().c_str(), kNobody, kNobody), 0) << e.path();
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    if (::setgid(kNobody) != 0 || ::setuid(kNobody) != 0) ::_exit(90);
+    ::_exit(CheckWriteProtected(path));
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0)
+      << "1 not read-only, 2 read failed, 3 write accepted, 4 wrong error, 5 open failed, "
+         "90 could not drop to nobody";
 }
 
 TEST(ReadOnly, DatabaseTurningReadOnlyMidSessionLosesNothing) {
