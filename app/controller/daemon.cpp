@@ -4,6 +4,7 @@
 #include <pthread.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <chrono>
@@ -26,6 +27,7 @@
 #include "exotune/device/can_bus.hpp"
 #include "exotune/device/serial_port.hpp"
 #include "runtime/device_runtime.hpp"
+#include "runtime/estop_probe.hpp"
 #include "runtime/faults.hpp"
 #include "runtime/recorder.hpp"
 #include "runtime/rt_loop.hpp"
@@ -56,6 +58,46 @@ std::string StatusLine(const RuntimeStatus& s) {
                 s.calibration_text.data());
   return buf;
 }
+
+// --events: machine-readable lines on stdout for whoever started the daemon (tests,
+// scripts), from the status the main thread sees every 10 ms:
+//   READY device_id=ID state=S        once, when the start-up is over (S: ready, or what
+//                                     it became, e.g. fault); the link serves by then
+//   CONSOLE_LOST loa=X state=S        the controlling console is gone: level held
+//   CONSOLE_BACK loa=X held_min=A held_max=B state=S
+//                                     it is back; X the level of the last status while
+//                                     lost, A and B the lowest and highest of them all
+class DaemonEvents {
+ public:
+  explicit DaemonEvents(std::string device_id)
+      : device_id_(device_id.empty() ? "-" : std::move(device_id)) {}
+  void Update(const RuntimeStatus& s) {
+    const std::string state(ToString(s.state));
+    if (!ready_ && s.state != RunState::kUnconfigured && s.state != RunState::kStarting) {
+      ready_ = true;
+      std::printf("READY device_id=%s state=%s\n", device_id_.c_str(), state.c_str());
+    }
+    if (s.console_lost && !lost_) {
+      lost_ = true;
+      min_ = max_ = s.loa;
+      std::printf("CONSOLE_LOST loa=%.6f state=%s\n", s.loa, state.c_str());
+    } else if (s.console_lost) {
+      min_ = std::min(min_, s.loa);
+      max_ = std::max(max_, s.loa);
+    } else if (lost_) {
+      lost_ = false;
+      std::printf("CONSOLE_BACK loa=%.6f held_min=%.6f held_max=%.6f state=%s\n", held_, min_, max_,
+                  state.c_str());
+    }
+    if (s.console_lost) held_ = s.loa;
+    std::fflush(stdout);
+  }
+
+ private:
+  std::string device_id_;
+  bool ready_ = false, lost_ = false;
+  double min_ = 0.0, max_ = 0.0, held_ = 0.0;
+};
 
 // --commands: one command a line on stdin, for the lab bench and scripts without a
 // console: start | stop | estop | clear | loa X [RATE] | calibrate [S] | freeze 0|1 |
@@ -162,14 +204,34 @@ int RunDaemon(int argc, char** argv) {
   app.add_option("--overrun-fault-ms", overrun_fault_ms,
                  "a tick this late latches the overrun fault [ms] (default 20)")
       ->check(CLI::Range(4.0, 2000.0));
+  double loa_max = 1.0;
+  app.add_option("--loa-max", loa_max, "the device's ceiling on the level of assistance (0-1)")
+      ->check(CLI::Range(0.0, 1.0));
+  std::string estop_log;
+  app.add_option("--estop-log", estop_log,
+                 "append the time of each e-stop's zero-torque CAN frame here (JSON lines)");
+  bool events = false;
+  app.add_flag("--events", events,
+               "print READY, CONSOLE_LOST and CONSOLE_BACK lines on stdout (see README)");
   std::string device_id, pki, command_log;
   unsigned domain = 0;
+  bool telemetry_best_effort = false;
+  int telemetry_batch = 1;
+  double command_rate = 20.0;
 #ifdef EXOTUNE_HAVE_LINK
   app.add_option("--device-id", device_id, "serve the console link (DDS) as this device id");
   app.add_option("--domain", domain, "DDS domain of the link (0-230)");
   app.add_option("--pki", pki, "DDS Security files (app/link/make-dev-pki.sh layout, 'device')");
   app.add_option("--command-log", command_log,
                  "append every command's answer here, one JSON object per line (audit trail)");
+  app.add_flag("--telemetry-best-effort", telemetry_best_effort,
+               "publish telemetry best-effort instead of reliable (for the link bench)");
+  app.add_option("--telemetry-batch", telemetry_batch,
+                 "flush telemetry every N samples (Cyclone write batching; 1: off)")
+      ->check(CLI::Range(1, 250));
+  app.add_option("--command-rate-limit", command_rate,
+                 "commands per second and console beyond a burst of 20 (default 20)")
+      ->check(CLI::Range(0.1, 100000.0));
 #endif
   if (argc <= 1) {
     std::fputs(app.help().c_str(), stderr);
@@ -211,6 +273,7 @@ int RunDaemon(int argc, char** argv) {
   cfg.autostart = start;
   cfg.autostart_loa = loa;
   cfg.overrun_fault_s = overrun_fault_ms * 1e-3;
+  cfg.loa_max = loa_max;
   // The device starts from the designed profile (issue 3), unless told otherwise.
   if (params_file.empty())
     params_file = std::string(EXOTUNE_SOURCE_DIR) + "/assets/profiles/default.json";
@@ -259,7 +322,21 @@ int RunDaemon(int argc, char** argv) {
     return 2;
   }
 
+  // --estop-log: the probe sits between the runtime and the motors' bus.
+  std::unique_ptr<EstopFrameProbe> estop_probe;
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> estop_file(nullptr, &std::fclose);
+  if (!estop_log.empty()) {
+    estop_file.reset(std::fopen(estop_log.c_str(), "a"));
+    if (!estop_file) {
+      std::fprintf(stderr, "exotune-controller: --estop-log %s: %s\n", estop_log.c_str(),
+                   std::strerror(errno));
+      return 2;
+    }
+    estop_probe = std::make_unique<EstopFrameProbe>(devices.can, *profile, cfg.motor_ids);
+    devices.can = estop_probe.get();
+  }
   DeviceRuntime rt(cfg, devices);
+  if (estop_probe) estop_probe->Attach(&rt);
   rt.Configure();  // throws with the device's name; main() reports it (exit 1)
   std::unique_ptr<InputRecorder> recorder;
   if (!record.empty()) {
@@ -297,6 +374,9 @@ int RunDaemon(int argc, char** argv) {
     so.initial_params = cfg.params;
     so.initial_params_version = cfg.params_version;
     so.loa_max = cfg.loa_max;
+    so.link.telemetry_reliable = !telemetry_best_effort;
+    so.telemetry_batch = telemetry_batch;
+    so.rate_limit_per_s = command_rate;
     if (audit) {
       so.on_ack = [&audit, &audit_mu](const link::Ack& a) {
         nlohmann::ordered_json j;
@@ -325,6 +405,9 @@ int RunDaemon(int argc, char** argv) {
   const bool drain_here = !bridge;
 #else
   (void)domain;
+  (void)telemetry_best_effort;
+  (void)telemetry_batch;
+  (void)command_rate;
   const bool drain_here = true;
 #endif
   RtLoop loop(&rt, lo);
@@ -340,8 +423,10 @@ int RunDaemon(int argc, char** argv) {
   bool signalled = false;
   TelemetryRecord sink_rec;
   auto can_state = device::CanControllerState::kActive;
+  DaemonEvents said(device_id);
   while (loop.running()) {
-    timespec wait{0, 50'000'000};
+    // 10 ms when lines are promised to someone waiting for them (--events, --estop-log).
+    timespec wait{0, events || estop_probe ? 10'000'000 : 50'000'000};
     const int sig = sigtimedwait(&sigs, nullptr, &wait);
     if (sig == SIGINT || sig == SIGTERM) {
       if (!signalled)
@@ -353,8 +438,17 @@ int RunDaemon(int argc, char** argv) {
     // Without a link the telemetry is drained here (the link's tx thread does it there).
     while (drain_here && rt.telemetry().TryPop(&sink_rec)) {
     }
+    const RuntimeStatus now = rt.status();
+    if (events) said.Update(now);
+    for (EstopFrameProbe::Frame f; estop_probe && estop_probe->Take(&f);) {
+      std::fprintf(estop_file.get(),
+                   "{\"event\":\"estop_zero_torque_frame\",\"t_us\":%llu,\"motor\":%d,"
+                   "\"estop\":%u}\n",
+                   static_cast<unsigned long long>(f.t_us), f.motor_id, unsigned(f.estop));
+      std::fflush(estop_file.get());
+    }
     // Error-passive CAN: a warning at once (a fault latches if it lasts, README "Faults").
-    if (const auto cs = rt.status().can_state; cs != can_state) {
+    if (const auto cs = now.can_state; cs != can_state) {
       if (cs == device::CanControllerState::kPassive)
         std::fprintf(stderr,
                      "exotune-controller: warning: the CAN controller is error-passive (check "
@@ -369,7 +463,7 @@ int RunDaemon(int argc, char** argv) {
     if (status_every > 0 && std::chrono::steady_clock::now() - last_status >
                                 std::chrono::duration<double>(status_every)) {
       last_status = std::chrono::steady_clock::now();
-      std::fprintf(stderr, "%s\n", StatusLine(rt.status()).c_str());
+      std::fprintf(stderr, "%s\n", StatusLine(now).c_str());
     }
   }
   loop.Join();

@@ -286,6 +286,10 @@ class DeviceRuntime {
   // (no ramp: issue 5, "e-stop to zero-torque frame"), kEstop latches, and zero torque
   // is sent until ClearFault.
   void EStop() noexcept;
+  // E-stops the loop has taken so far (at step 4 of a tick). Loop thread only: for a CanBus
+  // the loop sends through (EstopFrameProbe, --estop-log), which so knows that the frames
+  // sent after a change are the e-stop tick's.
+  std::uint32_t estops_taken() const noexcept { return estops_taken_; }
   // Lost console (true): hold the level, freeze any ramp in progress; false: resume.
   void FreezeRamp(bool frozen) noexcept;
   // SIGINT/SIGTERM: ramp to zero, exit motor mode, then finished().
