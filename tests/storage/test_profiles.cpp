@@ -1,6 +1,7 @@
 // Participants and versioned profiles: immutable versions with parents, the active
 // version, validation on the way in and on the way back, optimistic conflicts, diff.
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
 #include <exotune/io/param_file.hpp>
 #include <exotune/storage/store.hpp>
@@ -35,6 +36,33 @@ ErrorKind KindOf(const std::function<void()>& f) {
     return e.kind();
   }
   return ErrorKind::kInternal;  // stands for "did not throw"
+}
+
+// Every statement SQLite runs on the store's connection, as text.
+int TraceStatement(unsigned, void* ctx, void* p, void*) {
+  const char* sql = sqlite3_sql(static_cast<sqlite3_stmt*>(p));
+  if (sql != nullptr) static_cast<std::vector<std::string>*>(ctx)->push_back(sql);
+  return 0;
+}
+
+TEST_F(ProfilesTest, AProfileCommitsWithSynchronousFull) {
+  std::vector<std::string> sql;
+  ASSERT_EQ(sqlite3_trace_v2(store().handle(), SQLITE_TRACE_STMT, TraceStatement, &sql), SQLITE_OK);
+  store().SaveProfile(MakeSave("P01", std::nullopt, 1.0));
+  sqlite3_trace_v2(store().handle(), 0, nullptr, nullptr);
+  // The last durability set before the save's COMMIT is FULL (an fsync of the WAL at
+  // commit), whatever the connection used for telemetry before.
+  std::string durability;
+  bool committed = false;
+  for (const auto& s : sql) {
+    if (s.find("PRAGMA synchronous") != std::string::npos) durability = s;
+    if (s == "COMMIT") {
+      committed = true;
+      break;
+    }
+  }
+  ASSERT_TRUE(committed) << sql.size() << " statements, no COMMIT";
+  EXPECT_EQ(durability, "PRAGMA synchronous=FULL");
 }
 
 TEST_F(ProfilesTest, ParticipantCodeMassAndHeightAreValidated) {
