@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # The link's figures (issue 5), DDS Security on, device and console as separate
-# processes on this host (loopback), the device being exotune_link_test_device (LinkServer
-# around a fake 250 Hz loop with the real law; zero-torque AK80-9 frames on an in-process
-# CAN bus for the e-stop figure).
+# processes on this host (loopback). The device is the daemon, `exotune-controller --sim`
+# (the simulated exoskeleton behind the real runtime: its telemetry path, its commands at
+# tick boundaries, its AK80-9 frames on the simulated CAN bus, where --estop-log notes when
+# each e-stop's zero-torque frame went onto the bus); the console is
+# exotune_link_test_client.
 #
 #   bench/link_bench.sh BIN_DIR [TELEMETRY_SECONDS]      (default 60; about 100 s in all)
 #
@@ -13,14 +15,14 @@
 #   link.telemetry_sent             samples the device sent in that window
 #   link.ack_p99_ms                 set_loa sent -> ack received (includes the wait for the
 #                                   loop's next tick boundary: the ack says what it did)
-#   link.estop_p99_ms               e-stop sent -> zero-torque frame on the CAN bus
+#   link.estop_p99_ms               e-stop sent -> zero-torque frame on the daemon's CAN bus
 #   link.telemetry_be_latency_p50_us / _p99_us / link.telemetry_be_loss   best effort, 10 s
 #   link.telemetry_batch10_latency_p50_us / _p99_us   reliable, flushed every 10 samples, 10 s
 set -euo pipefail
 BIN="${1:?usage: link_bench.sh BIN_DIR [TELEMETRY_SECONDS]}"
 SECS="${2:-60}"
 HERE="$(cd "$(dirname "$0")" && pwd)"
-DEV="$BIN/exotune_link_test_device"
+DEV="$BIN/exotune-controller"
 CLI="$BIN/exotune_link_test_client"
 for x in "$DEV" "$CLI"; do [ -x "$x" ] || { echo "link_bench: $x not built" >&2; exit 1; }; done
 # On loopback (the goals are loopback figures; and nothing goes onto the network).
@@ -35,9 +37,12 @@ DOMAIN=$((200 + RANDOM % 30))
 # run_case NAME DEVICE_FLAGS CLIENT_FLAGS SCRIPT -> client output in $WORK/NAME.out
 run_case() {
   local name="$1" dflags="$2" cflags="$3" script="$4"
+  # --overrun-fault-ms 500: a loop stall of this shared machine (~100 ms now and then)
+  # must not latch the overrun fault in the middle of a figure (app/controller/README.md).
   # shellcheck disable=SC2086
-  "$DEV" --domain "$DOMAIN" --device-id bench --pki "$WORK/pki" --rate-limit 1000 \
-    --estop-log "$WORK/estop.log" $dflags >"$WORK/$name.dev" 2>"$WORK/$name.dev.err" &
+  "$DEV" --sim --device-id bench --domain "$DOMAIN" --pki "$WORK/pki" --command-rate-limit 1000 \
+    --overrun-fault-ms 500 --estop-log "$WORK/estop.log" $dflags \
+    >"$WORK/$name.dev" 2>"$WORK/$name.dev.err" &
   DEV_PID=$!
   # shellcheck disable=SC2086
   printf '%s\nquit\n' "$script" | "$CLI" --domain "$DOMAIN" --pki "$WORK/pki" $cflags \
@@ -51,17 +56,17 @@ field() { sed -n "s/.*[ ]$2=\([^ ]*\).*/\1/p" "$WORK/$1.out" | grep -m1 . || ech
 line() { grep -m1 "^$2" "$WORK/$1.out" >"$WORK/$1.$2" || true; sed -n "s/.*[ ]$3=\([^ ]*\).*/\1/p" "$WORK/$1.$2" | head -1; }
 
 echo "[link_bench] reliable telemetry for ${SECS} s, acks, e-stops (security on)" >&2
-run_case main "" "" "wait-alive bench 20000
+run_case main "" "" "wait-state bench idle 20000
 sleep 1000
 telemetry bench $SECS
 ack-bench bench 300
 estop-bench bench 50 $WORK/estop.log"
-grep -q '^ok' "$WORK/main.out" || { echo "link_bench: device not discovered" >&2; cat "$WORK/main.err" >&2; exit 1; }
+grep -q '^ok' "$WORK/main.out" || { echo "link_bench: device not discovered or not ready" >&2; cat "$WORK/main.err" "$WORK/main.dev.err" >&2; exit 1; }
 echo "[link_bench] best-effort and batched telemetry, 10 s each" >&2
-run_case be "--best-effort" "--best-effort" "wait-alive bench 20000
+run_case be "--telemetry-best-effort" "--best-effort" "wait-state bench idle 20000
 sleep 1000
 telemetry bench 10"
-run_case batch "--batch 10" "" "wait-alive bench 20000
+run_case batch "--telemetry-batch 10" "" "wait-state bench idle 20000
 sleep 1000
 telemetry bench 10"
 

@@ -15,7 +15,8 @@ add_test(NAME e2e.session
 set_tests_properties(e2e.session PROPERTIES LABELS "integration;e2e" TIMEOUT 300
   FIXTURES_REQUIRED link_pki RUN_SERIAL TRUE ENVIRONMENT "${EXOTUNE_DDS_LOOPBACK_ENV}")
 
-# ConsoleApp over the real link against the link's test device (separate process).
+# ConsoleApp over the real link against the daemon, exotune-controller --sim (a separate
+# process).
 add_executable(exotune_test_console_link console_link_test.cpp)
 target_link_libraries(exotune_test_console_link PRIVATE exotune_console_link GTest::gtest
   GTest::gtest_main)
@@ -23,9 +24,9 @@ target_include_directories(exotune_test_console_link PRIVATE ${CMAKE_SOURCE_DIR}
 target_compile_options(exotune_test_console_link PRIVATE ${EXOTUNE_WARNINGS})
 target_compile_definitions(exotune_test_console_link PRIVATE
   EXOTUNE_LINK_PKI="${CMAKE_BINARY_DIR}/link-pki"
-  EXOTUNE_LINK_DEVICE="$<TARGET_FILE:exotune_link_test_device>"
+  EXOTUNE_LINK_DAEMON="$<TARGET_FILE:exotune-controller>"
   EXOTUNE_LINK_CLIENT="$<TARGET_FILE:exotune_link_test_client>")
-add_dependencies(exotune_test_console_link exotune_link_test_device)
+add_dependencies(exotune_test_console_link exotune-controller)
 gtest_discover_tests(exotune_test_console_link TEST_PREFIX "e2e."
   DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS "integration;e2e" FIXTURES_REQUIRED link_pki TIMEOUT 120

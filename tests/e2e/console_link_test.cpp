@@ -1,7 +1,7 @@
 // The console's device source over the real link (issue 7): ConsoleApp with a
-// LinkDeviceSource, against the link's test device in a separate process (secured DDS,
-// loopback). What a clinician meets when the device is healthy, and when it vanishes in
-// the middle of an apply.
+// LinkDeviceSource, against the daemon (`exotune-controller --sim`) in a separate
+// process (secured DDS, loopback). What a clinician meets when the device is healthy, and when it
+// vanishes in the middle of an apply.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -24,7 +24,7 @@ namespace in = ui::intent;
 struct Rig {
   explicit Rig(int domain, const std::string& id)
       : device(std::make_unique<Proc>(link::test::DeviceArgs(domain, id))) {
-    EXPECT_EQ(device->WaitLine("READY", milliseconds(10000)), "READY") << device->Stderr();
+    EXPECT_EQ(link::test::WaitReady(*device), "ready") << device->Stderr();
     console::LinkDeviceSource::Options o;
     o.client.link = Secured(domain, "console");
     source = std::make_unique<console::LinkDeviceSource>(o);

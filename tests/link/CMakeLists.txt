@@ -1,14 +1,14 @@
 # Link tests (issue 5). Unit tests of the pure parts, and integration tests with separate
-# processes: exotune_link_test_device (LinkServer around a fake 250 Hz loop) and
-# exotune_link_test_client (a console driven over stdin), on loopback and across two
-# network namespaces. Every test uses its own DDS domain id (STACK.md: ctest -j).
-if(NOT TARGET exotune_link OR NOT TARGET exotune_device_sim)
+# processes: the device is the daemon itself, `exotune-controller --sim` (the simulated
+# exoskeleton behind the real runtime, CAN frames and MIP packets; --events tells the
+# test when it is ready and when it loses or regains its console, --estop-log when the
+# e-stop's zero-torque frame went onto its CAN bus), and the console is a LinkClient in
+# the test or exotune_link_test_client (a console driven over stdin), on loopback and
+# across two network namespaces joined by a veth pair the test makes. Every test uses its
+# own DDS domain id (STACK.md: ctest -j).
+if(NOT TARGET exotune_link)
   return()
 endif()
-
-add_executable(exotune_link_test_device link_test_device.cpp)
-target_link_libraries(exotune_link_test_device PRIVATE exotune::link exotune::device_sim)
-target_compile_options(exotune_link_test_device PRIVATE ${EXOTUNE_WARNINGS})
 
 add_executable(exotune_link_test_client link_test_client.cpp)
 target_link_libraries(exotune_link_test_client PRIVATE exotune::link)
@@ -21,7 +21,7 @@ add_test(NAME link.make_dev_pki
 set_tests_properties(link.make_dev_pki PROPERTIES FIXTURES_SETUP link_pki LABELS integration)
 
 set(_link_defs EXOTUNE_LINK_PKI="${EXOTUNE_LINK_PKI}"
-  EXOTUNE_LINK_DEVICE="$<TARGET_FILE:exotune_link_test_device>"
+  EXOTUNE_LINK_DAEMON="$<TARGET_FILE:exotune-controller>"
   EXOTUNE_LINK_CLIENT="$<TARGET_FILE:exotune_link_test_client>")
 
 exotune_add_test(NAME exotune_test_link_unit
@@ -30,11 +30,19 @@ exotune_add_test(NAME exotune_test_link_unit
   LABELS unit)
 target_include_directories(exotune_test_link_unit PRIVATE ${CMAKE_SOURCE_DIR}/app/link/src)
 
+# The process tests need the daemon with its link (the device layer and exotune_link).
+if(NOT TARGET exotune-controller OR NOT TARGET exotune_runtime)
+  return()
+endif()
+
+# Discovery, commands, bad input and floods, late joiners, loss of either side, the e-stop's
+# zero-torque frame (--estop-log) and the level ceiling (--loa-max); DDS Security.
 add_executable(exotune_test_link_process process_test.cpp security_test.cpp)
-target_link_libraries(exotune_test_link_process PRIVATE exotune::link GTest::gtest GTest::gtest_main)
+target_link_libraries(exotune_test_link_process PRIVATE exotune::link GTest::gtest GTest::gtest_main
+  nlohmann_json::nlohmann_json)
 target_compile_options(exotune_test_link_process PRIVATE ${EXOTUNE_WARNINGS})
 target_compile_definitions(exotune_test_link_process PRIVATE ${_link_defs})
-add_dependencies(exotune_test_link_process exotune_link_test_device exotune_link_test_client)
+add_dependencies(exotune_test_link_process exotune-controller exotune_link_test_client)
 gtest_discover_tests(exotune_test_link_process TEST_PREFIX "link."
   DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS integration FIXTURES_REQUIRED link_pki TIMEOUT 120
@@ -46,7 +54,7 @@ add_executable(exotune_test_link_netns netns_test.cpp)
 target_link_libraries(exotune_test_link_netns PRIVATE exotune::link GTest::gtest)
 target_compile_options(exotune_test_link_netns PRIVATE ${EXOTUNE_WARNINGS})
 target_compile_definitions(exotune_test_link_netns PRIVATE ${_link_defs})
-add_dependencies(exotune_test_link_netns exotune_link_test_device exotune_link_test_client)
+add_dependencies(exotune_test_link_netns exotune-controller exotune_link_test_client)
 foreach(case CutLinkDeviceHoldsConsoleResyncs Kill9DeviceAcrossVethNoticedWithin1s)
   add_test(NAME link.netns.${case}
     COMMAND exotune_test_link_netns --gtest_filter=Netns.${case})

@@ -21,6 +21,7 @@
 //   flood DEV N              -> flood sent=N accepted=.. rejected=.. reasons=name:count,...
 //   telemetry DEV SECONDS    -> telemetry received=.. lost=.. p50_us=.. p99_us=.. max_us=..
 //   estop-bench DEV N LOGFILE -> estop n=.. p50_ms=.. p99_ms=.. ack_p99_ms=..
+//                               (LOGFILE: the daemon's --estop-log; e-stop sent -> frame)
 //   ack-bench DEV N          -> ackbench n=.. p50_ms=.. p99_ms=..
 //   late-acks                -> late n=..
 //   sleep MS | quit
@@ -357,12 +358,14 @@ int main(int argc, char** argv) {
       std::string log;
       in >> dev >> n >> log;
       std::vector<double> lat, acks;
+      // The daemon's --estop-log: one JSON object a line, "t_us" the frame's time.
       auto lines = [&] {
         std::ifstream f(log);
         std::vector<unsigned long long> v;
-        std::string name;
-        unsigned long long t;
-        while (f >> name >> t) v.push_back(t);
+        for (std::string l; std::getline(f, l);) {
+          const auto k = l.find("\"t_us\":");
+          if (k != std::string::npos) v.push_back(std::stoull(l.substr(k + 7)));
+        }
         return v;
       };
       for (int i = 0; i < n; ++i) {

@@ -1,5 +1,5 @@
 // Helpers for the link's process tests: an interactive child process (stdin/stdout
-// lines), the device and client executables, and LinkOptions for the dev PKI.
+// lines), the device (the daemon) and client executables, and LinkOptions for the dev PKI.
 // POSIX only; test code.
 #pragma once
 
@@ -149,17 +149,32 @@ class Proc {
   std::string buf_, err_path_;
 };
 
-// argv for the test device / client, optionally prefixed (e.g. ip netns exec NS).
+// argv for the device: the real daemon, `exotune-controller --sim` (the simulated
+// exoskeleton: the same runtime, codecs and CAN frames as on the hardware) serving the
+// secured link, with --events (READY, CONSOLE_LOST, CONSOLE_BACK on stdout). A loop stall
+// of a loaded CI machine (~100 ms, app/controller/README.md) must not latch the overrun
+// fault here: these tests are about the link, the overrun fault has its own. Optionally
+// prefixed (e.g. ip netns exec NS).
 inline std::vector<std::string> DeviceArgs(int domain, const std::string& id,
                                            std::vector<std::string> extra = {},
                                            std::vector<std::string> prefix = {}) {
   std::vector<std::string> a = prefix;
   for (const std::string& s :
-       {std::string(EXOTUNE_LINK_DEVICE), std::string("--domain"), std::to_string(domain),
-        std::string("--device-id"), id, std::string("--pki"), std::string(EXOTUNE_LINK_PKI)})
+       {std::string(EXOTUNE_LINK_DAEMON), std::string("--sim"), std::string("--device-id"), id,
+        std::string("--domain"), std::to_string(domain), std::string("--pki"),
+        std::string(EXOTUNE_LINK_PKI), std::string("--overrun-fault-ms"), std::string("500"),
+        std::string("--events")})
     a.push_back(s);
   for (auto& e : extra) a.push_back(e);
   return a;
+}
+
+// Waits for the daemon's READY line (start-up over, link serving) and returns its state
+// ("ready" when healthy), or "" if it never came.
+inline std::string WaitReady(Proc& device, ms timeout = ms(15000)) {
+  const std::string l = device.WaitLine("READY ", timeout);
+  const auto p = l.find(" state=");
+  return p == std::string::npos ? "" : l.substr(p + 7);
 }
 
 inline std::vector<std::string> ClientArgs(int domain, std::vector<std::string> extra = {},

@@ -1,5 +1,6 @@
 // The link across two network namespaces joined by a veth pair that the test creates:
-// the device in one, the console (exotune_link_test_client) in the other. Cutting the
+// the device (the daemon, `exotune-controller --sim`) in one, the console
+// (exotune_link_test_client) in the other. Cutting the
 // veth is a cut network: the device holds assistance and freezes the ramp, the console
 // marks the device lost within 1 s and refuses commands; after the link returns the
 // console resynchronises from transient-local state and control resumes.
@@ -66,7 +67,7 @@ TEST(Netns, CutLinkDeviceHoldsConsoleResyncs) {
   Netns ns;
   ASSERT_TRUE(ns.ok());
   Proc dev(DeviceArgs(kDomain, "exo", {}, ns.InA()));
-  ASSERT_EQ(dev.WaitLine("READY", ms(10000)), "READY") << dev.Stderr();
+  ASSERT_EQ(WaitReady(dev), "ready") << dev.Stderr();
   Proc console(ClientArgs(kDomain, {}, ns.InB()));
   ASSERT_EQ(console.WaitLine("READY", ms(10000)).rfind("READY", 0), 0u) << console.Stderr();
   ASSERT_EQ(console.Ask("wait-alive exo 15000").rfind("ok", 0), 0u) << dev.Stderr();
@@ -101,7 +102,10 @@ TEST(Netns, CutLinkDeviceHoldsConsoleResyncs) {
   EXPECT_GT(loa_at_loss, 0.0);
   const std::string resumed = dev.WaitLine("CONSOLE_BACK", ms(15000));
   ASSERT_FALSE(resumed.empty()) << "the device did not see its console come back";
-  EXPECT_NEAR(std::stod(Field(resumed, "loa")), loa_at_loss, 1e-9);
+  EXPECT_NEAR(std::stod(Field(resumed, "loa")), loa_at_loss, 1e-9) << resumed;
+  // And every status in between (the daemon looks every 10 ms) had that level.
+  EXPECT_NEAR(std::stod(Field(resumed, "held_min")), loa_at_loss, 1e-9) << resumed;
+  EXPECT_NEAR(std::stod(Field(resumed, "held_max")), loa_at_loss, 1e-9) << resumed;
   // Control resumes; nothing sent before the cut is applied again.
   const std::string ack = console.Ask("send exo loa target=0.2 rate=0.1");
   EXPECT_EQ(Field(ack, "result"), "accepted") << ack;
@@ -117,7 +121,7 @@ TEST(Netns, Kill9DeviceAcrossVethNoticedWithin1s) {
   Netns ns;
   ASSERT_TRUE(ns.ok());
   Proc dev(DeviceArgs(kDomain, "exo", {}, ns.InA()));
-  ASSERT_EQ(dev.WaitLine("READY", ms(10000)), "READY") << dev.Stderr();
+  ASSERT_EQ(WaitReady(dev), "ready") << dev.Stderr();
   Proc console(ClientArgs(kDomain, {}, ns.InB()));
   ASSERT_EQ(console.WaitLine("READY", ms(10000)).rfind("READY", 0), 0u) << console.Stderr();
   ASSERT_EQ(console.Ask("wait-alive exo 15000").rfind("ok", 0), 0u);

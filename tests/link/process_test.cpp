@@ -1,14 +1,17 @@
-// The link between separate processes on loopback, secured: the device is
-// exotune_link_test_device (LinkServer around a fake 250 Hz loop with the real law), the
-// console is a LinkClient in this process or exotune_link_test_client. Each test has its
-// own DDS domain (STACK.md: ctest -j tests would otherwise see each other).
+// The link between separate processes on loopback, secured: the device is the daemon,
+// `exotune-controller --sim` (link_test_util.hpp DeviceArgs), the console is a LinkClient
+// in this process or exotune_link_test_client. Each test has its own DDS domain
+// (STACK.md: ctest -j tests would otherwise see each other).
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <cmath>
 #include <exotune/link/client.hpp>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <thread>
 
 #include "link_test_util.hpp"
@@ -24,7 +27,7 @@ constexpr auto kDiscover = ms(10000);  // discovery + security handshake, genero
 std::unique_ptr<Proc> StartDevice(int domain, const std::string& id,
                                   std::vector<std::string> extra = {}) {
   auto p = std::make_unique<Proc>(DeviceArgs(domain, id, std::move(extra)));
-  EXPECT_EQ(p->WaitLine("READY", ms(10000)), "READY") << p->Stderr();
+  EXPECT_EQ(WaitReady(*p), "ready") << p->Stderr();
   return p;
 }
 
@@ -46,6 +49,27 @@ DeviceStatus StatusOf(LinkClient& c, const std::string& id) {
   return d ? d->status : DeviceStatus{};
 }
 
+// The ring appears with the first telemetry sample; under load (ctest -j with the qemu
+// and fuzz tests) the secured telemetry reader can match a little later than the command
+// topics, so wait for it rather than assume it.
+const TelemetryRing* WaitTelemetry(LinkClient& c, const std::string& id, ms timeout) {
+  const TelemetryRing* ring = nullptr;
+  for (const auto t_end = Clock::now() + timeout; !ring && Clock::now() < t_end;) {
+    ring = c.Telemetry(id);
+    if (!ring) std::this_thread::sleep_for(ms(10));
+  }
+  return ring;
+}
+
+// The JSON lines of a file (what there is so far).
+std::vector<nlohmann::json> JsonLines(const std::string& path) {
+  std::vector<nlohmann::json> v;
+  std::ifstream f(path);
+  for (std::string l; std::getline(f, l);)
+    if (!l.empty()) v.push_back(nlohmann::json::parse(l));
+  return v;
+}
+
 TEST(Discovery, ListsEveryDeviceWithStateAndParticipant) {
   constexpr int kDomain = 61;
   auto a = StartDevice(kDomain, "exo-a");
@@ -64,7 +88,9 @@ TEST(Discovery, ListsEveryDeviceWithStateAndParticipant) {
   EXPECT_EQ(devices[0].status.state, DeviceState::kIdle);
   EXPECT_DOUBLE_EQ(devices[0].status.body_mass_kg, 81.5);
   EXPECT_EQ(devices[1].device_id, "exo-b");
-  EXPECT_TRUE(devices[1].status.participant_code.empty());  // only the addressed device
+  // Only the addressed device: the other keeps what the daemon started with.
+  EXPECT_EQ(devices[1].status.participant_code.view(), "unset");
+  EXPECT_DOUBLE_EQ(devices[1].status.body_mass_kg, 70.0);
 }
 
 TEST(Commands, StartRampStopAreAckedAndReachTheLoop) {
@@ -89,14 +115,7 @@ TEST(Commands, StartRampStopAreAckedAndReachTheLoop) {
   ASSERT_TRUE(console->Stop("exo").accepted());
   EXPECT_TRUE(console->WaitFor(
       "exo", [](const DeviceInfo& d) { return d.status.state == DeviceState::kIdle; }, ms(2000)));
-  // The ring appears with the first telemetry sample; under load (ctest -j with the
-  // qemu and fuzz tests) the secured telemetry reader can match a little later than
-  // the command topics, so wait for it rather than assume it.
-  const TelemetryRing* ring = nullptr;
-  for (const auto t_end = Clock::now() + ms(3000); !ring && Clock::now() < t_end;) {
-    ring = console->Telemetry("exo");
-    if (!ring) std::this_thread::sleep_for(ms(10));
-  }
+  const TelemetryRing* ring = WaitTelemetry(*console, "exo", ms(3000));
   ASSERT_NE(ring, nullptr) << "no telemetry at all within 3 s";
   const auto until = Clock::now() + ms(2000);
   while (ring->stats().received < 250 && Clock::now() < until) std::this_thread::sleep_for(ms(10));
@@ -104,6 +123,92 @@ TEST(Commands, StartRampStopAreAckedAndReachTheLoop) {
   std::vector<TelemetrySample> last;
   EXPECT_EQ(ring->CopyLatest(100, &last), 100u);
   EXPECT_EQ(last.back().seq - last.front().seq, 99u);
+}
+
+// The device's ceiling on the level of assistance (--loa-max): a target above it is
+// clamped, and the ack says so and to what.
+TEST(Commands, LoaAboveTheDeviceCeilingIsClampedAndTheAckSaysSo) {
+  constexpr int kDomain = 72;
+  auto dev = StartDevice(kDomain, "exo", {"--loa-max", "0.5"});
+  auto console = Console(kDomain);
+  ASSERT_TRUE(Alive(*console, "exo"));
+  const Outcome o = console->SetLoa("exo", 0.8, 0.1);
+  ASSERT_EQ(o.status, Outcome::Status::kAcked) << o.detail;
+  EXPECT_EQ(o.ack.result, AckResult::kAcceptedClamped) << o.ack.text;
+  EXPECT_DOUBLE_EQ(o.ack.loa_target, 0.5);
+  ASSERT_TRUE(console->Start("exo").accepted());
+  EXPECT_TRUE(console->WaitFor(
+      "exo",
+      [](const DeviceInfo& d) {
+        return d.status.state == DeviceState::kAssisting && d.status.loa_target == 0.5;
+      },
+      ms(2000)));
+}
+
+// The e-stop's zero-torque frame on the daemon's (simulated) CAN bus, as --estop-log
+// records it: one line per e-stop, after the console sent it and within a few ticks, and
+// sent by the very tick that took the e-stop (the tick telemetry flags, which sent 0 N·m):
+// the frame's time lies between that tick's start and the next one's.
+TEST(Commands, EstopZeroTorqueFrameIsLoggedFromTheTickThatTookIt) {
+  constexpr int kDomain = 71;
+  char dir[] = "/tmp/exotune-estop-XXXXXX";
+  ASSERT_NE(mkdtemp(dir), nullptr);
+  const std::string log = std::string(dir) + "/estop.jsonl";
+  auto dev = StartDevice(kDomain, "exo", {"--estop-log", log});
+  auto console = Console(kDomain);
+  ASSERT_TRUE(Alive(*console, "exo"));
+  const TelemetryRing* ring = WaitTelemetry(*console, "exo", ms(3000));
+  ASSERT_NE(ring, nullptr) << "no telemetry at all within 3 s";
+  for (unsigned n = 1; n <= 2; ++n) {
+    SCOPED_TRACE("e-stop " + std::to_string(n));
+    if (n > 1) {
+      ASSERT_TRUE(console->ClearFault("exo").accepted());
+    }
+    ASSERT_TRUE(console->Start("exo").accepted());
+    ASSERT_TRUE(console->SetLoa("exo", 0.5, 0.1).accepted());
+    ASSERT_TRUE(console->WaitFor(
+        "exo",
+        [](const DeviceInfo& d) {
+          return d.status.state == DeviceState::kAssisting && d.status.loa > 0.01;
+        },
+        ms(3000)));
+    const Outcome estop = console->Estop("exo");
+    ASSERT_TRUE(estop.accepted()) << estop.detail;
+    std::vector<nlohmann::json> lines;
+    for (const auto until = Clock::now() + ms(3000);
+         (lines = JsonLines(log)).size() < n && Clock::now() < until;)
+      std::this_thread::sleep_for(ms(5));
+    ASSERT_EQ(lines.size(), n) << dev->Stderr();
+    const nlohmann::json& e = lines.back();
+    EXPECT_EQ(e["event"], "estop_zero_torque_frame");
+    EXPECT_EQ(e["estop"].get<unsigned>(), n);
+    const int motor = e["motor"].get<int>();
+    EXPECT_TRUE(motor == 1 || motor == 2) << motor;
+    const auto t_frame = e["t_us"].get<std::uint64_t>();
+    ASSERT_GT(t_frame, estop.ack.t_sent_us);
+    const double latency_ms = static_cast<double>(t_frame - estop.ack.t_sent_us) / 1000.0;
+    RecordProperty("estop_ms_" + std::to_string(n), std::to_string(latency_ms));
+    EXPECT_LT(latency_ms, 100.0);  // the goal is 10 ms (bench/link_bench.sh); CI is loaded
+    // The tick that took it: flagged in telemetry; the next tick started after the frame.
+    std::vector<TelemetrySample> t;
+    for (const auto until = Clock::now() + ms(2000); Clock::now() < until;) {
+      ring->CopyLatest(ring->capacity(), &t);
+      if (!t.empty() && t.back().t_sample_us > t_frame + 8000) break;
+      std::this_thread::sleep_for(ms(10));
+    }
+    std::size_t k = 0;
+    while (k + 1 < t.size() && !(t[k].t_sample_us <= t_frame && t_frame < t[k + 1].t_sample_us))
+      ++k;
+    ASSERT_LT(k + 1, t.size()) << "no tick around the frame in telemetry";
+    EXPECT_EQ(t[k + 1].seq, t[k].seq + 1);
+    EXPECT_NE(t[k].flags & kFlagEstop, 0u) << "the frame is not from the e-stop's tick";
+    EXPECT_EQ(t[k].side[0].tau_cmd_Nm, 0.0f);
+    EXPECT_EQ(t[k].side[1].tau_cmd_Nm, 0.0f);
+    ASSERT_GT(k, 0u);
+    EXPECT_NE(t[k - 1].flags & kFlagAssisting, 0u) << "assisting up to the e-stop";
+  }
+  std::error_code ec;
+  std::filesystem::remove_all(dir, ec);
 }
 
 TEST(Commands, ParameterSetIsAppliedWholeWithANewVersion) {
@@ -187,7 +292,7 @@ struct BadCase {
 TEST(BadInput, EachIsRejectedWithItsReasonAndNothingChanges) {
   constexpr int kDomain = 66;
   // Many commands in a row: lift the flood limit (tested on its own below).
-  auto dev = StartDevice(kDomain, "exo", {"--rate-limit", "1000"});
+  auto dev = StartDevice(kDomain, "exo", {"--command-rate-limit", "1000"});
   auto console = Console(kDomain);
   ASSERT_TRUE(Alive(*console, "exo"));
   const double nan = std::numeric_limits<double>::quiet_NaN();

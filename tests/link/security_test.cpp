@@ -14,8 +14,8 @@ constexpr auto kDiscover = ms(10000);
 constexpr auto kQuiet = ms(4000);  // long enough for discovery + handshake to have happened
 
 std::unique_ptr<Proc> StartDevice(int domain, const std::string& id) {
-  auto p = std::make_unique<Proc>(DeviceArgs(domain, id));
-  EXPECT_EQ(p->WaitLine("READY", ms(10000)), "READY") << p->Stderr();
+  auto p = std::make_unique<Proc>(DeviceArgs(domain, id));  // the daemon, --sim
+  EXPECT_EQ(WaitReady(*p), "ready") << p->Stderr();
   return p;
 }
 
