@@ -21,11 +21,35 @@ for s in "$HERE"/*_bench.sh; do
   echo "[bench] $(basename "$s")" >&2
   bash "$s" "$BIN" >>"$OUT" || { echo "[bench] $(basename "$s") failed" >&2; status=1; }
 done
-printf '%-45s %s\n' "figure" "value"
-grep -E '^[A-Za-z0-9_.]+ [-+0-9.eE]+$' "$OUT" | sort | awk '{printf "%-45s %s\n", $1, $2}'
-if [ -n "$JSON" ]; then
-  grep -E '^[A-Za-z0-9_.]+ [-+0-9.eE]+$' "$OUT" | sort |
-    awk 'BEGIN{printf "{"} {printf "%s\"%s\": %s", (NR>1?", ":""), $1, $2} END{print "}"}' >"$JSON"
-  echo "wrote $JSON" >&2
-fi
+# Figures are `name value` lines, the name dotted (part.figure). A figure line whose
+# value is not a number, or a name printed twice, fails the run rather than vanishing
+# from the table or the JSON.
+python3 - "$OUT" "$JSON" <<'PY' || status=1
+import json, re, sys
+figure = re.compile(r"^([a-z][A-Za-z0-9_]*(?:\.[A-Za-z0-9_]+)+) (\S+)$")
+number = re.compile(r"^-?(?:0|[1-9][0-9]*)(?:\.[0-9]+)?(?:[eE][-+]?[0-9]+)?$")
+figures, bad = {}, []
+for line in open(sys.argv[1]):
+    m = figure.match(line.rstrip("\n"))
+    if not m:
+        continue
+    name, value = m.groups()
+    if not number.match(value):
+        bad.append(f"{name}: '{value}' is not a number")
+    elif name in figures:
+        bad.append(f"{name}: printed twice ({figures[name]} and {value})")
+    else:
+        figures[name] = float(value) if any(c in value for c in ".eE") else int(value)
+print(f"{'figure':<45} value")
+for name in sorted(figures):
+    print(f"{name:<45} {figures[name]}")
+for b in bad:
+    print(f"[bench] bad figure {b}", file=sys.stderr)
+if sys.argv[2]:
+    with open(sys.argv[2], "w") as f:
+        json.dump(dict(sorted(figures.items())), f)
+        f.write("\n")
+    print(f"wrote {sys.argv[2]}", file=sys.stderr)
+sys.exit(1 if bad else 0)
+PY
 exit $status

@@ -55,3 +55,8 @@ exotune_dep_rule(storage exotune_storage
   "${CMAKE_SOURCE_DIR}/storage/include,${CMAKE_SOURCE_DIR}/storage/src"
   "exotune_controller,exotune::params_io,nlohmann_json::nlohmann_json,SQLite::SQLite3,ZLIB::ZLIB"
   "^exotune/(controller|io|storage)/,^nlohmann/json\\.hpp$,^sqlite3\\.h$,^zlib\\.h$,${_posix}")
+
+# ./exotune bench's collector: a flat JSON of numbers; a non-number or duplicate fails.
+add_test(NAME arch.bench_run_collects_figures
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench_run_check.sh ${CMAKE_SOURCE_DIR})
+set_tests_properties(arch.bench_run_collects_figures PROPERTIES LABELS unit)
