@@ -100,8 +100,8 @@ class DaemonEvents {
 };
 
 // --commands: one command a line on stdin, for the lab bench and scripts without a
-// console: start | stop | estop | clear | loa X [RATE] | calibrate [S] | freeze 0|1 |
-// inject KIND [TARGET] [DURATION] [CODE] (simulator) | status | quit
+// console: start | stop | estop | clear | loa X [RATE] | params FILE | calibrate [S] |
+// freeze 0|1 | inject KIND [TARGET] [DURATION] [CODE] (simulator) | status | quit
 void CommandReader(DeviceRuntime* rt, SimExoskeleton* sim, std::atomic<bool>* quit) {
   std::string line;
   while (!quit->load() && std::getline(std::cin, line)) {
@@ -123,6 +123,16 @@ void CommandReader(DeviceRuntime* rt, SimExoskeleton* sim, std::atomic<bool>* qu
       double x = -1, rate = 1.0;
       in >> x >> rate;
       r = rt->SetLoa(x, rate);
+    } else if (cmd == "params") {
+      // A whole parameter file, based on the version in use (as the console's apply).
+      std::string path;
+      in >> path;
+      try {
+        r = rt->SetParams(io::ReadParamFile(path).params, rt->status().params_version);
+      } catch (const std::exception& e) {
+        std::printf("error: %s\n", e.what());
+        show = false;
+      }
     } else if (cmd == "calibrate") {
       double d = 0.0;
       in >> d;
@@ -341,7 +351,7 @@ int RunDaemon(int argc, char** argv) {
   std::unique_ptr<InputRecorder> recorder;
   if (!record.empty()) {
     recorder = std::make_unique<InputRecorder>(record, rate_hz);
-    rt.SetRecordQueue(&recorder->queue());
+    rt.SetRecordQueue(&recorder->queue(), &recorder->params_queue());
     recorder->Start();
   }
   RtLoopOptions lo;

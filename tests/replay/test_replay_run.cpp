@@ -279,7 +279,9 @@ TEST(ReplayRun, ALogRecordedWithTheWriterReplaysBitForBit) {
     if (k == 3000) lowered = !daemon.RequestLoa(0.35, 0.05).refused;
     const LoaRequest loa{daemon.loa_target(), daemon.loa_rate_per_s()};
     const auto out = daemon.Tick(in, dt_s);
-    const std::size_t n = FormatRecordRow(in, dt_s, loa, out, buf, sizeof buf);
+    LawEvents ev;
+    ev.mass_kg = 63.5;
+    const std::size_t n = FormatRecordRow(in, dt_s, loa, ev, out, buf, sizeof buf);
     ASSERT_GT(n, 0u);
     text.append(buf, n);
   }

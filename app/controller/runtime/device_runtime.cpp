@@ -116,7 +116,8 @@ DeviceRuntime::DeviceRuntime(const RuntimeConfig& config, DeviceSet devices)
       law_(config.rate_hz, config.params),
       period_s_(1.0 / config.rate_hz),
       params_target_(config.params),
-      params_version_(config.params_version) {
+      params_version_(config.params_version),
+      fade_(config.params) {
   if (!(config.rate_hz >= 1.0 && config.rate_hz <= 1000.0))
     throw std::runtime_error("loop rate must be in [1, 1000] Hz");
   if (const auto v = controller::ValidateSet(config.params); !v.ok())
@@ -269,6 +270,17 @@ void DeviceRuntime::FreezeRamp(bool frozen) noexcept {
 }
 void DeviceRuntime::RequestShutdown() noexcept { shutdown_.store(true, std::memory_order_release); }
 
+void DeviceRuntime::SetRecordQueue(RecordQueue* rows, ParamRecordQueue* params) {
+  record_ = rows;
+  record_params_ = params;
+  if (record_params_) {
+    ParamRecord r;
+    r.version = params_version_;
+    r.params = params_target_;
+    if (!record_params_->TryPush(r)) BreakReplay();
+  }
+}
+
 RuntimeStatus DeviceRuntime::status() const {
   std::lock_guard<std::mutex> l(status_mu_);
   return status_.Read();
@@ -294,7 +306,8 @@ void DeviceRuntime::Raise(Fault f, bool into_law) noexcept {
   ++faults_raised_;
   if (first_cause_ == Fault::kNone) first_cause_ = f;
   if (into_law) {
-    if (law_.fault() == Fault::kNone) BreakReplay();
+    // The one that latches is what the law sees (later ones change nothing in it).
+    if (law_.fault() == Fault::kNone && rec_fault_ == Fault::kNone) rec_fault_ = f;
     law_.RaiseFault(f);
   }
 }
@@ -467,6 +480,7 @@ CommandResult DeviceRuntime::Apply(const Command& c, std::uint64_t now_us) noexc
       std::string_view why;
       if (CauseActive(&why, now_us)) return Refuse(Reason::kCauseActive, why);
       law_.ClearFault();
+      rec_clear_ = true;
       estop_zero_ = false;
       std::fill(std::begin(raised_mask_), std::end(raised_mask_), 0u);
       first_cause_ = Fault::kNone;
@@ -492,15 +506,20 @@ CommandResult DeviceRuntime::Apply(const Command& c, std::uint64_t now_us) noexc
           if (!controller::kParamTable[i].live && c.params.values[i] != params_target_.values[i])
             return Refuse(Reason::kNotLive, controller::kParamTable[i].name);
         }
-        fade_from_ = fading_ ? fade_now_ : params_target_;
-        fade_t_s_ = 0.0;
-        fading_ = true;
+        fade_.Begin(c.params, kCrossfade_s);
       } else {
-        fading_ = false;
-        law_.SetParams(c.params);
+        fade_.ApplyAtOnce(c.params, &law_);
       }
       params_target_ = c.params;
       ++params_version_;
+      if (record_params_) {
+        ParamRecord rec;
+        rec.version = params_version_;
+        rec.t_us = now_us;
+        rec.crossfade_s = assisting ? kCrossfade_s : 0.0;
+        rec.params = c.params;
+        if (!record_params_->TryPush(rec)) BreakReplay();  // the log would lack the set
+      }
       CommandResult r = Ok(assisting ? "applied with a 0.5 s cross-fade" : "applied");
       r.params_version = params_version_;
       return r;
@@ -567,23 +586,6 @@ CommandResult DeviceRuntime::Apply(const Command& c, std::uint64_t now_us) noexc
     }
   }
   return Refuse(Reason::kBadArgument, "unknown command");
-}
-
-void DeviceRuntime::StepCrossfade(double dt_s) noexcept {
-  if (!fading_) return;
-  fade_t_s_ += dt_s;
-  const double w = std::min(1.0, fade_t_s_ / kCrossfade_s);
-  for (std::size_t i = 0; i < controller::kParamCount; ++i) {
-    fade_now_.values[i] =
-        fade_from_.values[i] + w * (params_target_.values[i] - fade_from_.values[i]);
-  }
-  if (w >= 1.0) {
-    fade_now_ = params_target_;
-    fading_ = false;
-  }
-  // A convex blend of two valid sets is valid (bounds and the thigh-range rule are
-  // linear), so this never fails; if it did, the law would keep its set.
-  law_.SetParams(fade_now_);
 }
 
 void DeviceRuntime::StepCalibration(const std::array<int, 3>& fresh) noexcept {
@@ -664,25 +666,20 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
     estop_zero_ = true;
   }
   const bool frozen = frozen_.load(std::memory_order_acquire);
-  if (frozen != frozen_prev_) BreakReplay();
-  frozen_prev_ = frozen;
   law_.FreezeRamp(frozen);
   {
     std::uint32_t expected = kPending;
     if (slot_state_.compare_exchange_strong(expected, kClaimed, std::memory_order_acq_rel)) {
-      // Start and a level change reach the law only through RequestLoa, which the log
-      // carries (loa_target, loa_rate_per_s: the request in effect when the tick began);
-      // calibration does not touch the law.
-      const auto k = slot_.kind;
-      if (k != Command::Kind::kCalibrate && k != Command::Kind::kSetCalibration &&
-          k != Command::Kind::kStart && k != Command::Kind::kSetLoa)
-        BreakReplay();
+      // What a command does to the law is in the log: the level request (Start, a level,
+      // Stop), the parameter version (its set in the sidecar), the mass, ClearFault;
+      // calibration changes the inputs, which are recorded.
       result_ = Apply(slot_, now_us);
       result_.t_us = now_us;
       slot_state_.store(kDone, std::memory_order_release);
     }
   }
-  StepCrossfade(dt);
+  // The same cross-fade code as a replay's (app/design/param_crossfade.hpp).
+  fade_.Step(dt, &law_);
   StepCalibration(fresh);
 
   // Start-up: activate the motors, wait for every IMU.
@@ -704,6 +701,9 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
       state_ = RunState::kReady;
       state_since_us_ = now_us;
       law_started_ = true;
+      // The law's first tick: a fresh law whatever was raised or cleared before it.
+      rec_reset_ = rec_clear_ = false;
+      rec_fault_ = Fault::kNone;
       if (cfg_.autostart && !autostarted_) {
         autostarted_ = true;
         Command c;
@@ -738,7 +738,14 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
   const double rec_loa_target = law_.loa_target();
   const double rec_loa_rate =
       law_.loa_rate_per_s() > 0.0 ? law_.loa_rate_per_s() : law_.params()[ParamId::kOutLoaRateMax];
+  const double rec_mass_kg = law_.body_mass_kg();
+  // The law calls since the last recorded row belong to this one; those after this
+  // tick's Tick (a Stop's Reset, a non-finite output's fault) to the next.
+  const bool rec_reset = rec_reset_, rec_clear = rec_clear_;
+  const Fault rec_fault = rec_fault_;
   if (law_runs) {
+    rec_reset_ = rec_clear_ = false;
+    rec_fault_ = Fault::kNone;
     out = law_.Tick(in, dt);
     last_out_ = out;
   } else {
@@ -790,6 +797,7 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
       state_ = RunState::kShuttingDown;
     } else {
       law_.Reset();  // LoA back to 0, filters forgotten: a new Start ramps from zero
+      rec_reset_ = true;
       state_ = RunState::kReady;
       stop_gain_ = 1.0;
     }
@@ -809,7 +817,6 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
     }
   }
   if (shutting) {
-    BreakReplay();
     switch (state_) {
       case RunState::kAssisting:
         law_.RequestLoa(0.0, params_target_[ParamId::kOutLoaRateMax]);
@@ -868,7 +875,13 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
     row.tau_cmd_Nm = {out.side[0].tau_cmd_Nm, out.side[1].tau_cmd_Nm};
     row.loa_target = rec_loa_target;
     row.loa_rate_per_s = rec_loa_rate;
-    record_->TryPush(row);
+    row.params_version = params_version_;
+    row.mass_kg = rec_mass_kg;
+    row.law_reset = rec_reset;
+    row.fault_clear = rec_clear;
+    row.fault_raised = rec_fault;
+    row.ramp_frozen = frozen;
+    if (!record_->TryPush(row)) BreakReplay();  // a row missing: the replay would diverge
     ++rows_recorded_;
   }
   PublishStatus(now_us);
@@ -891,7 +904,7 @@ void DeviceRuntime::PublishStatus(std::uint64_t now_us) noexcept {
   s.loa_rate_per_s = state_ == RunState::kAssisting ? loa_rate_ : pending_rate_;
   if (state_ != RunState::kAssisting && state_ != RunState::kStopping) s.loa_target = pending_loa_;
   s.params_version = params_version_;
-  s.crossfading = fading_;
+  s.crossfading = fade_.fading();
   s.participant_code = participant_;
   s.body_mass_kg = law_.body_mass_kg();
   for (std::size_t i = 0; i < 2; ++i) {

@@ -43,6 +43,7 @@
 
 #include "exotune/device/ak80_actuator.hpp"
 #include "exotune/device/imu_driver.hpp"
+#include "param_crossfade.hpp"
 #include "runtime/spsc_queue.hpp"
 
 namespace exotune::runtime {
@@ -176,8 +177,26 @@ struct RecordRow {
   std::array<double, 2> tau_cmd_Nm{};
   // The law's level-of-assistance request when the tick began (app/design/REPLAY.md).
   double loa_target = 0.0, loa_rate_per_s = 0.0;
+  // What else the law saw at this tick boundary (app/design/replay_log.hpp, LawEvents):
+  // the parameter version it runs (or fades to), its body mass, a Reset (the end of a
+  // Stop's ramp), a ClearFault, a fault raised into it from outside, the frozen ramp.
+  std::uint64_t params_version = 0;
+  double mass_kg = 0.0;
+  bool law_reset = false, fault_clear = false, ramp_frozen = false;
+  Fault fault_raised = Fault::kNone;
 };
 using RecordQueue = SpscQueue<RecordRow, 8192>;  // about 33 s at 250 Hz
+
+// A parameter set the law was given, for the recording's sidecar (LOG.params.jsonl):
+// the version, the tick that applied it (0: the set the runtime started with) and how
+// (crossfade_s 0: at once).
+struct ParamRecord {
+  std::uint64_t version = 0;
+  std::uint64_t t_us = 0;
+  double crossfade_s = 0.0;
+  ParamSet params{};
+};
+using ParamRecordQueue = SpscQueue<ParamRecord, 64>;
 
 struct MotorStatus {
   device::LifecycleState state = device::LifecycleState::kUnconfigured;
@@ -236,12 +255,11 @@ struct RuntimeStatus {
   std::uint64_t can_passive_events = 0;
   double can_passive_s = 0.0;
   std::uint64_t can_error_frames = 0;
-  // Recorded rows a replay reproduces bit for bit: those before the first event the log
-  // does not carry (a command that changed the law other than through its level of
-  // assistance, a fault raised from outside the law, a stop). Start and a level change
-  // are carried (the loa_target and loa_rate_per_s columns). All rows are recorded; rows
-  // after this one show what happened but a replay of them diverges (app/design/REPLAY.md
-  // "Recording").
+  // Recorded rows a replay reproduces bit for bit: every row, unless a row or a
+  // parameter set could not be queued (the writer fell ~30 s behind), which ends the
+  // replayable part there. Everything the law saw is in the log: the level request,
+  // parameter versions (the sets in the sidecar), mass, Reset, ClearFault, faults raised
+  // into the law and the frozen ramp (app/design/REPLAY.md "Recording").
   std::uint64_t rows_recorded = 0, replayable_rows = 0;
 };
 
@@ -298,8 +316,9 @@ class DeviceRuntime {
   RuntimeStatus status() const;
   const ParamSet& params_unsafe() const { return params_target_; }  // loop thread only
   TelemetryQueue& telemetry() { return *telemetry_; }
-  // --record-inputs: rows go to this queue (set before the loop starts).
-  void SetRecordQueue(RecordQueue* q) { record_ = q; }
+  // --record-inputs: rows go to `rows`, the parameter sets the law is given to `params`
+  // (the set in use first). Set before the loop starts.
+  void SetRecordQueue(RecordQueue* rows, ParamRecordQueue* params = nullptr);
   const RuntimeConfig& config() const { return cfg_; }
 
   // Non-blocking form of the commands, for a single-threaded test driving Tick() itself:
@@ -340,7 +359,6 @@ class DeviceRuntime {
   bool CauseActive(std::string_view* why, std::uint64_t now_us) const noexcept;
   void BuildInput(std::uint64_t now_us, const std::array<int, 3>& fresh,
                   controller::ControllerInput* in) noexcept;
-  void StepCrossfade(double dt_s) noexcept;
   void StepCalibration(const std::array<int, 3>& fresh) noexcept;
   void PublishStatus(std::uint64_t now_us) noexcept;
 
@@ -371,8 +389,10 @@ class DeviceRuntime {
   bool autostarted_ = false;
   bool replay_broken_ = false;
   bool estop_zero_ = false;  // an e-stop is latched: 0 N·m regardless of the law's ramp
-  bool frozen_prev_ = false;
   std::uint64_t rows_recorded_ = 0, replayable_rows_ = 0;
+  // Law calls since the last recorded row, for the next one (RecordRow).
+  bool rec_reset_ = false, rec_clear_ = false;
+  Fault rec_fault_ = Fault::kNone;
   Fault first_cause_ = Fault::kNone;
   std::array<std::uint16_t, 8> recent_faults_{};
   std::uint32_t faults_raised_ = 0;
@@ -381,9 +401,7 @@ class DeviceRuntime {
   double loa_rate_ = 0.0;
   ParamSet params_target_;
   std::uint64_t params_version_;
-  ParamSet fade_from_{}, fade_now_{};
-  double fade_t_s_ = 0.0;
-  bool fading_ = false;
+  replay::ParamCrossfade fade_;  // the law's set, and the fade to params_target_
   std::array<char, 33> participant_{};
   std::array<device::StandingCalibrator, 3> calib_{};
   double calib_left_s_ = 0.0;
@@ -410,6 +428,7 @@ class DeviceRuntime {
   CommandResult result_{};
   std::unique_ptr<TelemetryQueue> telemetry_;
   RecordQueue* record_ = nullptr;
+  ParamRecordQueue* record_params_ = nullptr;
   mutable std::mutex status_mu_;  // readers only
   mutable LatestValue<RuntimeStatus> status_;
 };
