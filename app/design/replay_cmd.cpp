@@ -19,6 +19,8 @@
 #include "commands.hpp"
 #include "replay_compare.hpp"
 #include "replay_input.hpp"
+#include "replay_log.hpp"
+#include "replay_params.hpp"
 #include "replay_run.hpp"
 
 namespace exotune::design_cli {
@@ -59,8 +61,10 @@ ctl::ParamSet LoadParams(const std::string& path, const char* role) {
 }
 
 struct Args {
-  std::string params, input, out, compare, summary_json;
+  std::string params, input, out, compare, summary_json, recorded_params;
+  bool follow_params = false;
   double mass_kg = ctl::Controller::kDefaultBodyMassKg;
+  bool mass_given = false;  // --mass on the command line
   double loa = 1.0;
   bool loa_given = false;  // --loa on the command line
   bool settle = false;
@@ -246,7 +250,9 @@ nlohmann::json ToJson(const rp::SideSummary& s) {
 int RunCompare(const Args& a, const rp::InputLog& log, const ctl::ParamSet& pa,
                const ctl::ParamSet& pb, const rp::RunOptions& opt) {
   rp::Replay ra(log, pa, opt);
-  rp::Replay rb(log, pb, opt);
+  rp::RunOptions opt_b = opt;
+  opt_b.param_changes = nullptr;  // B is the other profile throughout
+  rp::Replay rb(log, pb, opt_b);
   const std::size_t n = log.rows;
   std::array<rp::Column<double>, 2> tau_a, tau_b;
   std::array<rp::Column<std::uint8_t>, 2> strikes;
@@ -339,7 +345,9 @@ int RunReplay(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   app.add_option("--input", a.input, "the log (CSV)")->required()->check(CLI::ExistingFile);
   app.add_option("--out", a.out, "output CSV: every intermediate, or the comparison")->required();
-  app.add_option("--mass", a.mass_kg, "participant body mass [kg]")->capture_default_str();
+  app.add_option("--mass", a.mass_kg,
+                 "participant body mass [kg] (ignored when the log has mass_kg)")
+      ->capture_default_str();
   app.add_option("--loa", a.loa,
                  "level of assistance [0, 1], requested before the first tick; it ramps from 0 "
                  "at output.loa_rate_max as on the device (ignored when the log has "
@@ -347,8 +355,16 @@ int RunReplay(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--settle", a.settle,
                "hold the first row until the level of assistance is reached (ticks not written)");
-  app.add_option("--compare", a.compare, "second parameter file: compare the two on the log")
+  app.add_option("--compare", a.compare,
+                 "second parameter file: compare the two on the log (B never follows the "
+                 "recorded parameter changes)")
       ->check(CLI::ExistingFile);
+  app.add_option("--recorded-params", a.recorded_params,
+                 "the parameter sets the log's param_version column refers to (default: "
+                 "LOG.params.jsonl beside the log)");
+  app.add_flag("--follow-recorded-params", a.follow_params,
+               "with --params: start from that profile, then apply the recorded parameter "
+               "changes at their ticks (without --params they are always applied)");
   app.add_option("--summary-json", a.summary_json, "with --compare: also write the summary here");
   app.add_flag("--nan-as-fault", a.nan_as_fault,
                "replay a non-finite sensor value as the fault it is on the device (else: error)");
@@ -372,6 +388,7 @@ int RunReplay(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   a.loa_given = app.count("--loa") > 0;
+  a.mass_given = app.count("--mass") > 0;
 
   try {
     const auto t_start = Clock::now();
@@ -386,11 +403,62 @@ int RunReplay(int argc, char** argv) {
                    "replay: note: the log has loa_target and loa_rate_per_s: the level of "
                    "assistance follows them, --loa is ignored\n");
     }
-    const ctl::ParamSet pa = LoadParams(a.params, "--params");
+    if (log.has_mass() && a.mass_given) {
+      std::fprintf(stderr,
+                   "replay: note: the log has mass_kg: the body mass follows it, --mass is "
+                   "ignored\n");
+    }
+    // Parameters: the recorded sets when the log refers to them and no profile is given
+    // (or --follow-recorded-params), else --params (or the table's defaults) throughout.
+    if (a.follow_params && !log.has_param_version()) {
+      throw std::invalid_argument("--follow-recorded-params: " + a.input +
+                                  " has no param_version column (no recorded parameter sets)");
+    }
+    const bool follow = log.has_param_version() && (a.params.empty() || a.follow_params);
+    rp::RecordedParams recorded;
+    rp::ParamSchedule schedule;
+    ctl::ParamSet pa;
+    if (follow) {
+      const std::string path = a.recorded_params.empty()
+                                   ? a.input + std::string(rp::kParamsSidecarSuffix)
+                                   : a.recorded_params;
+      if (!std::ifstream(path)) {
+        throw rp::InputError(
+            path + ": cannot open the parameter sets " + a.input +
+                " refers to (its param_version column): give them with --recorded-params FILE, "
+                "or a profile to use throughout with --params FILE",
+            0, "");
+      }
+      recorded = rp::ReadRecordedParams(path);
+      schedule = rp::ResolveParamSchedule(log, recorded);
+      pa = a.params.empty() ? schedule.initial->params : LoadParams(a.params, "--params");
+      std::fprintf(stderr,
+                   "replay: parameters: %s%s, then %zu recorded change(s) applied at their ticks "
+                   "(%s)\n",
+                   a.params.empty() ? "the recording's version " : a.params.c_str(),
+                   a.params.empty() ? std::to_string(schedule.initial->version).c_str() : "",
+                   schedule.changes.size(), path.c_str());
+    } else {
+      pa = LoadParams(a.params, "--params");
+      const auto changes = rp::ParamVersionChanges(log);
+      if (!changes.empty()) {
+        std::fprintf(stderr,
+                     "replay: note: the log records %zu parameter change(s) (the first on line "
+                     "%zu); not applied: %s is used throughout (--follow-recorded-params "
+                     "applies them)\n",
+                     changes.size(), log.line_of(changes.front()), a.params.c_str());
+      }
+      if (!a.recorded_params.empty()) {
+        std::fprintf(stderr, "replay: note: --recorded-params is not used (%s)\n",
+                     log.has_param_version() ? "--params is used throughout"
+                                             : "the log has no param_version column");
+      }
+    }
     rp::RunOptions opt;
     opt.mass_kg = a.mass_kg;
     opt.loa = a.loa;
     opt.settle = a.settle;
+    opt.param_changes = follow ? &schedule.changes : nullptr;
     if (a.compare.empty()) return RunSingle(a, log, pa, opt, t_start, t_parsed, cpu_start_s);
     const ctl::ParamSet pb = LoadParams(a.compare, "--compare");
     return RunCompare(a, log, pa, pb, opt);

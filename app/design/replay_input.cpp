@@ -28,6 +28,9 @@ enum class Kind : std::uint8_t {
   kRecorded,   // any number (a recorded output, only compared)
   kLoaTarget,  // loa_target: finite, in [0, 1]
   kLoaRate,    // loa_rate_per_s: finite and positive
+  kVersion,    // param_version: an integer >= 1
+  kMass,       // mass_kg: in (20, 250)
+  kFaultCode,  // fault_raised: 0 or a latching fault's number
 };
 
 struct ColumnSpec {
@@ -100,6 +103,20 @@ void Bind(ColumnSpec& c, InputLog& log) {
   } else if (n == col::kLoaRate) {
     c.kind = Kind::kLoaRate;
     c.f64 = &log.loa_rate_per_s;
+  } else if (n == col::kParamVersion) {
+    c.kind = Kind::kVersion;
+    c.f64 = &log.param_version;
+  } else if (n == col::kMass) {
+    c.kind = Kind::kMass;
+    c.f64 = &log.mass_kg;
+  } else if (n == col::kFaultRaised) {
+    c.kind = Kind::kFaultCode;
+    c.f64 = &log.fault_raised;
+  } else if (n == col::kLawReset || n == col::kFaultClear || n == col::kRampFrozen) {
+    c.kind = Kind::kFlag;
+    c.u8 = n == col::kLawReset     ? &log.law_reset
+           : n == col::kFaultClear ? &log.fault_clear
+                                   : &log.ramp_frozen;
   }
   for (std::size_t s = 0; s < 2; ++s) {
     if (n == col::kThigh[s]) sensor(&log.thigh_rad[s], &log.thigh_valid[s]);
@@ -124,6 +141,7 @@ void Bind(ColumnSpec& c, InputLog& log) {
 
 InputLog ParseInputLog(std::string_view text, std::string_view name, const ReadOptions& options) {
   InputLog log;
+  log.name = std::string(name);
   std::size_t pos = 0;
   std::size_t line = 0;
   auto next_line = [&](std::string_view* out) {
@@ -293,6 +311,29 @@ InputLog ParseInputLog(std::string_view text, std::string_view name, const ReadO
                "level of assistance must be in [0, 1], got " + FormatNumber(v));
         if (c.kind == Kind::kLoaRate && !(v > 0.0))
           Fail(name, log.line_of(i), c.name, "ramp rate must be positive, got " + FormatNumber(v));
+      }
+    }
+    if (c.kind == Kind::kVersion || c.kind == Kind::kMass || c.kind == Kind::kFaultCode) {
+      // Never excused by --nan-as-fault: what the law was given, not a sensor value.
+      for (std::size_t i = 0; i < n; ++i) {
+        const double v = (*c.f64)[i];
+        if (!std::isfinite(v)) Fail(name, log.line_of(i), c.name, "non-finite value");
+        if (c.kind == Kind::kVersion &&
+            !(v >= 1.0 && v <= 9007199254740992.0 && v == std::floor(v)))
+          Fail(name, log.line_of(i), c.name,
+               "a parameter version is an integer >= 1, got " + FormatNumber(v));
+        if (c.kind == Kind::kMass && !(v > 20.0 && v < 250.0))
+          Fail(name, log.line_of(i), c.name,
+               "body mass must be in (20, 250) kg, got " + FormatNumber(v));
+        if (c.kind == Kind::kFaultCode &&
+            !(v == 0.0 || (v >= 1.0 && v < 96.0 && v == std::floor(v) &&
+                           controller::IsLatching(
+                               static_cast<controller::Fault>(static_cast<std::uint16_t>(v)))))) {
+          Fail(name, log.line_of(i), c.name,
+               "a raised fault is 0 or the number of a latching fault (1-95 but 44, "
+               "controller/fault.hpp), got " +
+                   FormatNumber(v));
+        }
       }
     }
     if (c.kind != Kind::kSensor || options.nan_as_fault) continue;

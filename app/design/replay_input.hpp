@@ -41,6 +41,7 @@ struct ReadOptions {
 
 // A log, column-major. Optional columns are empty vectors when absent.
 struct InputLog {
+  std::string name;  // the file, for messages
   std::size_t rows = 0;
   std::size_t first_data_line = 0;  // file line of row 0 (row i is on line first + i)
   double mean_step_s = 0.0;         // (last time - first time) / (rows - 1)
@@ -64,6 +65,15 @@ struct InputLog {
   // The level-of-assistance request in effect at each tick (both or neither).
   Column<double> loa_target;
   Column<double> loa_rate_per_s;
+  // What else the law was given at each tick boundary (replay_log.hpp, col::kParamVersion
+  // and after); each empty when absent. param_version holds integers >= 1, fault_raised
+  // 0 or a latching fault's number.
+  Column<double> param_version;
+  Column<double> mass_kg;
+  Column<std::uint8_t> law_reset;
+  Column<std::uint8_t> fault_clear;
+  Column<double> fault_raised;
+  Column<std::uint8_t> ramp_frozen;
 
   bool has_hip_vel(std::size_t side) const { return !hip_vel_rad_s[side].empty(); }
   bool has_heel_strike(std::size_t side) const { return !heel_strike[side].empty(); }
@@ -71,6 +81,8 @@ struct InputLog {
     return !recorded_tau_cmd_Nm[0].empty() && !recorded_tau_cmd_Nm[1].empty();
   }
   bool has_loa() const { return !loa_target.empty(); }
+  bool has_param_version() const { return !param_version.empty(); }
+  bool has_mass() const { return !mass_kg.empty(); }
   std::size_t line_of(std::size_t row) const { return first_data_line + row; }
 };
 

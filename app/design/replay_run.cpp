@@ -13,15 +13,26 @@ namespace exotune::replay {
 namespace ctl = exotune::controller;
 
 Replay::Replay(const InputLog& log, const ctl::ParamSet& params, const RunOptions& options)
-    : log_(&log), controller_(log.rate_hz, params), dt_s_(1.0 / log.rate_hz) {
+    : log_(&log),
+      controller_(log.rate_hz, params),
+      dt_s_(1.0 / log.rate_hz),
+      fade_(params),
+      changes_(options.param_changes),
+      changes_size_(options.param_changes ? options.param_changes->size() : 0) {
   const auto v = ctl::ValidateSet(params);
   if (!v.ok()) {
     throw std::invalid_argument("parameter '" + std::string(ctl::Spec(v.id).name) + "' is " +
                                 std::string(ctl::ToString(v.error)));
   }
-  if (!controller_.SetBodyMass(options.mass_kg)) {
-    throw std::invalid_argument("body mass " + std::to_string(options.mass_kg) +
+  // The log's mass when it has one (the reader checked it), else the option's.
+  const double mass_kg = log.has_mass() ? log.mass_kg[0] : options.mass_kg;
+  if (!controller_.SetBodyMass(mass_kg)) {
+    throw std::invalid_argument("body mass " + std::to_string(mass_kg) +
                                 " kg refused by the controller (allowed: 20 to 250 kg)");
+  }
+  for (std::size_t k = 1; k < changes_size_; ++k) {
+    if ((*changes_)[k].row <= (*changes_)[k - 1].row)
+      throw std::invalid_argument("parameter changes out of row order");
   }
   if (!(options.loa >= 0.0 && options.loa <= 1.0)) {
     throw std::invalid_argument("level of assistance " + std::to_string(options.loa) +

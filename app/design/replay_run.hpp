@@ -16,6 +16,13 @@
 //    for the filters) before row 0, and those ticks are not written.
 //  - with nan_as_fault, a NaN in a hip_vel_* column latches "non-finite sensor value"
 //    before the tick (the law itself latches on non-finite IMU values).
+//  - what else the daemon gave the law (replay_log.hpp, the columns from param_version
+//    on) is given to it before the row's tick, in the daemon's order: law_reset
+//    (Reset), fault_raised (RaiseFault), ramp_frozen (FreezeRamp), fault_clear
+//    (ClearFault), mass_kg (SetBodyMass where it changes; row 0's replaces
+//    RunOptions::mass_kg), a parameter change of RunOptions::param_changes (at once or
+//    through the daemon's cross-fade, param_crossfade.hpp, stepped every tick), then the
+//    level request.
 //
 // Setup (constructors) may allocate and throw std::invalid_argument; Step does neither.
 #pragma once
@@ -28,8 +35,10 @@
 #include <string>
 #include <vector>
 
+#include "param_crossfade.hpp"
 #include "replay_input.hpp"
 #include "replay_number.hpp"
+#include "replay_params.hpp"
 
 namespace exotune::replay {
 
@@ -38,6 +47,10 @@ struct RunOptions {
   double loa = 1.0;     // level of assistance requested before the first tick [0, 1]
                         // (not used when the log has the loa_target/loa_rate_per_s columns)
   bool settle = false;  // start row 0 at the requested level (hold the first row first)
+  // Parameter sets to apply before given rows, in row order (ResolveParamSchedule); the
+  // constructor's params are the set of row 0. nullptr or empty: none. Must outlive the
+  // Replay.
+  const std::vector<ParamChange>* param_changes = nullptr;
 };
 
 class Replay {
@@ -57,19 +70,37 @@ class Replay {
     const auto t_us = static_cast<std::uint64_t>(std::llround((g.time_s[i] - g.time_s[0]) * 1e6)) +
                       settle_span_us_;
     Fill(i, t_us);
+    const double dt_s = g.dt_s.empty() ? dt_s_ : g.dt_s[i];
+    // What the daemon gave the law since the last tick, in its order.
+    if (!g.law_reset.empty() && g.law_reset[i] != 0) controller_.Reset();
     if (!g.hip_vel_rad_s[0].empty() || !g.hip_vel_rad_s[1].empty()) {
       for (std::size_t s = 0; s < 2; ++s) {
         if (std::isnan(in_.hip_vel_rad_s[s]) && !g.hip_vel_rad_s[s].empty())
           controller_.RaiseFault(controller::Fault::kNonFiniteInput);
       }
     }
+    if (!g.fault_raised.empty() && g.fault_raised[i] != 0.0)
+      controller_.RaiseFault(static_cast<controller::Fault>(g.fault_raised[i]));
+    if (!g.ramp_frozen.empty()) controller_.FreezeRamp(g.ramp_frozen[i] != 0);
+    if (!g.fault_clear.empty() && g.fault_clear[i] != 0) controller_.ClearFault();
+    if (!g.mass_kg.empty() && i > 0 && g.mass_kg[i] != g.mass_kg[i - 1])
+      controller_.SetBodyMass(g.mass_kg[i]);
+    if (next_change_ < changes_size_ && (*changes_)[next_change_].row == i) {
+      const ParamChange& c = (*changes_)[next_change_++];
+      if (c.crossfade_s > 0.0) {
+        fade_.Begin(*c.params, c.crossfade_s);
+      } else {
+        fade_.ApplyAtOnce(*c.params, &controller_);
+      }
+    }
+    fade_.Step(dt_s, &controller_);
     // The log's LoA request, applied at the tick boundary when it changes (the daemon
     // also supervises before it applies commands, so a fault raised above refuses it).
     if (!g.loa_target.empty() && (i == 0 || g.loa_target[i] != g.loa_target[i - 1] ||
                                   g.loa_rate_per_s[i] != g.loa_rate_per_s[i - 1])) {
       controller_.RequestLoa(g.loa_target[i], g.loa_rate_per_s[i]);
     }
-    out_ = controller_.Tick(in_, g.dt_s.empty() ? dt_s_ : g.dt_s[i]);
+    out_ = controller_.Tick(in_, dt_s);
     return out_;
   }
 
@@ -98,6 +129,9 @@ class Replay {
   double dt_s_;
   std::size_t settle_ticks_ = 0;
   std::uint64_t settle_span_us_ = 0;
+  ParamCrossfade fade_;
+  const std::vector<ParamChange>* changes_ = nullptr;
+  std::size_t changes_size_ = 0, next_change_ = 0;
   controller::ControllerInput in_{};
   controller::ControllerOutput out_{};
 };

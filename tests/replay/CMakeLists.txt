@@ -7,6 +7,7 @@ exotune_add_test(NAME exotune_test_replay
           test_replay_number.cpp
           ${_replay_src}/replay_input.cpp ${_replay_src}/replay_run.cpp
           ${_replay_src}/replay_compare.cpp ${_replay_src}/replay_number.cpp
+          ${_replay_src}/replay_params.cpp
   LIBS exotune::controller exotune::params_io
   LABELS unit)
 target_include_directories(exotune_test_replay PRIVATE ${_replay_src})

@@ -9,8 +9,10 @@
 #include <set>
 #include <string>
 
+#include "param_crossfade.hpp"
 #include "replay_input.hpp"
 #include "replay_log.hpp"
+#include "replay_params.hpp"
 #include "replay_run.hpp"
 #include "replay_test_util.hpp"
 
@@ -309,6 +311,162 @@ TEST(ReplayRun, ALogRecordedWithTheWriterReplaysBitForBit) {
   }
   EXPECT_GT(strikes, 5u);  // the detector ran (the round trip covers it)
   EXPECT_EQ(replay.controller().fault(), ctl::Fault::kNone);
+}
+
+// The daemon's other calls into the law, done here in the daemon's order with the shared
+// cross-fade: two live parameter sets while assisting (the second interrupts the first's
+// fade), a Stop (its level request, then Reset after the ramp), a set applied at once and
+// a new mass while stopped, a Start, a fault raised from outside, a clear, a frozen ramp,
+// an e-stop and its clear. Recorded with the writer (rows and the sidecar's sets), the
+// replay reproduces every commanded torque; without the recorded events it does not.
+TEST(ReplayRun, ALogWithParameterChangesStopsAndFaultsReplaysBitForBit) {
+  const ctl::ParamSet p1 = kDefaults;
+  ctl::ParamSet p2 = p1, p3 = p1, p4 = p1;
+  p2[ParamId::kGaitKExtLeft] = 2.4;
+  p2[ParamId::kGaitKFlexRight] = 0.7;
+  p3[ParamId::kGaitKExtLeft] = 0.6;
+  p3[ParamId::kOutLoaRateMax] = 0.05;  // lowers the rate of the request in use
+  p4 = p3;
+  p4[ParamId::kOutTorqueCutoff] = 3.0;  // not live: applied at once, while stopped
+  const double kMax = p1[ParamId::kOutLoaRateMax];
+
+  ctl::Controller law(250.0, p1);
+  ParamCrossfade fade(p1);
+  std::uint64_t version = 1;
+  char buf[kMaxParamRecordChars];
+  std::string sets(buf, FormatParamRecord(1, -1.0, 0.0, p1, buf, sizeof buf));
+  std::string text(buf, FormatRecordHeader(250.0, buf, sizeof buf));
+  bool reset_pending = false;
+  int stop_ticks = -1;
+  std::uint64_t t_us = 1'000'000;
+  const int kTicks = 6000;
+  std::vector<int> resets, clears;
+  for (int k = 0; k < kTicks; ++k) {
+    const std::uint64_t step_us = 4000 + static_cast<std::uint64_t>((k * 29) % 5) * 30 - 60;
+    t_us += step_us;
+    const double dt_s = static_cast<double>(step_us) * 1e-6;
+    const double t = static_cast<double>(k) * 0.004;
+    ctl::ControllerInput in;
+    in.t_us = t_us;
+    const double ph = std::fmod(t, 1.1) / 1.1;
+    for (std::size_t s = 0; s < 2; ++s) {
+      auto& th = in.thigh[s];
+      th.angle_rad = 0.15 + 0.4 * std::sin(6.283185307179586 * (ph + 0.5 * static_cast<double>(s)));
+      th.accel_normal_mps2 = std::fmod(ph + 0.5 * static_cast<double>(s), 1.0) < 0.02 ? 25.0 : 0.3;
+      th.valid = true;
+      th.t_sample_us = t_us;
+    }
+    in.torso.angle_rad = 0.08 + 0.03 * std::sin(12.566 * t);
+    in.torso.accel_vertical_mps2 = 9.81 + (ph < 0.02 ? 4.0 : 0.0);
+    in.torso.valid = true;
+    in.torso.t_sample_us = t_us;
+    in.estop = k == 5200;
+
+    LawEvents ev;
+    ev.law_reset = reset_pending;
+    reset_pending = false;
+    if (ev.law_reset) resets.push_back(k);
+    auto apply = [&](const ctl::ParamSet& p, double crossfade_s) {
+      if (crossfade_s > 0.0) {
+        fade.Begin(p, crossfade_s);
+      } else {
+        fade.ApplyAtOnce(p, &law);
+      }
+      ++version;
+      sets.append(buf, FormatParamRecord(version, static_cast<double>(t_us) * 1e-6, crossfade_s, p,
+                                         buf, sizeof buf));
+    };
+    // Supervision first (a fault from outside), then one command, as the daemon does.
+    if (k == 3500) {
+      law.RaiseFault(ctl::Fault::kActuatorReplyLost);
+      ev.fault_raised = ctl::Fault::kActuatorReplyLost;
+    }
+    ev.ramp_frozen = k >= 4300 && k < 4500;
+    law.FreezeRamp(ev.ramp_frozen);
+    if (k == 0) law.RequestLoa(0.8, kMax);     // Start
+    if (k == 1500) apply(p2, 0.5);             // live, while assisting
+    if (k == 1560) apply(p3, 0.5);             // interrupts the fade
+    if (k == 2200) law.RequestLoa(0.0, kMax);  // Stop: the 0.5 s ramp begins
+    if (k == 2500) apply(p4, 0.0);             // while stopped: at once
+    if (k == 2510) {
+      ASSERT_TRUE(law.SetBodyMass(82.0));  // a new participant's mass
+    }
+    if (k == 2600) law.RequestLoa(0.6, 0.04);  // Start
+    if (k == 3700 || k == 5300) {
+      law.ClearFault();
+      ev.fault_clear = true;
+      clears.push_back(k);
+    }
+    if (k == 3800 || k == 5400) law.RequestLoa(0.5, 0.05);  // Start again
+    fade.Step(dt_s, &law);
+    if (k == 1580) {
+      // Mid-fade: the law runs a blend of p2's and p3's stiffness.
+      ASSERT_NE(law.params()[ParamId::kGaitKExtLeft], p2[ParamId::kGaitKExtLeft]);
+      ASSERT_NE(law.params()[ParamId::kGaitKExtLeft], p3[ParamId::kGaitKExtLeft]);
+    }
+    ev.param_version = version;
+    ev.mass_kg = law.body_mass_kg();
+    const LoaRequest loa{law.loa_target(), law.loa_rate_per_s() > 0.0
+                                               ? law.loa_rate_per_s()
+                                               : law.params()[ParamId::kOutLoaRateMax]};
+    const auto out = law.Tick(in, dt_s);
+    const std::size_t n = FormatRecordRow(in, dt_s, loa, ev, out, buf, sizeof buf);
+    ASSERT_GT(n, 0u);
+    text.append(buf, n);
+    // After the tick: the end of the Stop's ramp resets the law (for the next row).
+    if (k == 2200) stop_ticks = 125;
+    if (stop_ticks > 0 && --stop_ticks == 0) {
+      law.Reset();
+      reset_pending = true;
+    }
+  }
+  ASSERT_EQ(resets, std::vector<int>{2325});
+  ASSERT_EQ(clears, (std::vector<int>{3700, 5300}));
+
+  const auto log = ParseInputLog(text, "recorded.csv", {});
+  ASSERT_EQ(log.rows, static_cast<std::size_t>(kTicks));
+  ASSERT_TRUE(log.has_param_version());
+  const auto recorded = ParseRecordedParams(sets, "recorded.csv.params.jsonl");
+  ASSERT_EQ(recorded.sets.size(), 4u);
+  const auto schedule = ResolveParamSchedule(log, recorded);
+  ASSERT_EQ(schedule.initial->version, 1u);
+  ASSERT_EQ(schedule.changes.size(), 3u);
+  EXPECT_EQ(schedule.changes[0].row, 1500u);
+  EXPECT_EQ(schedule.changes[2].crossfade_s, 0.0);
+
+  auto replay_all = [&](const InputLog& g, const std::vector<ParamChange>* changes) {
+    RunOptions o = Options(70.0, 1.0);
+    o.param_changes = changes;
+    Replay replay(g, p1, o);
+    std::size_t first_diff = g.rows;
+    for (std::size_t i = 0; i < g.rows; ++i) {
+      const auto& out = replay.Step(i);
+      for (std::size_t s = 0; s < 2; ++s) {
+        if (out.side[s].tau_cmd_Nm != g.recorded_tau_cmd_Nm[s][i] && first_diff == g.rows)
+          first_diff = i;
+      }
+    }
+    return first_diff;
+  };
+  EXPECT_EQ(replay_all(log, &schedule.changes), log.rows) << "bit for bit, every row";
+  double peak = 0.0;
+  for (double v : log.recorded_tau_cmd_Nm[0]) peak = std::max(peak, std::abs(v));
+  EXPECT_GT(peak, 5.0) << "real torque in the log";
+  // Each kind of recorded event matters: leaving it out changes the torque.
+  EXPECT_EQ(replay_all(log, nullptr), 1500u) << "the first parameter change";
+  InputLog no_reset = log;
+  no_reset.law_reset.clear();
+  EXPECT_EQ(replay_all(no_reset, &schedule.changes), 2325u);
+  InputLog no_fault = log;
+  no_fault.fault_raised.clear();
+  EXPECT_EQ(replay_all(no_fault, &schedule.changes), 3500u);
+  InputLog no_mass = log;
+  no_mass.mass_kg.clear();  // then 70 kg throughout
+  // 82 kg from row 2510, but the torque is zero until the Start at 2600 ramps it up.
+  EXPECT_EQ(replay_all(no_mass, &schedule.changes), 2600u);
+  InputLog no_freeze = log;
+  no_freeze.ramp_frozen.clear();
+  EXPECT_EQ(replay_all(no_freeze, &schedule.changes), 4300u);
 }
 
 // loa_target / loa_rate_per_s: the request is made before row 0 and again where the pair
