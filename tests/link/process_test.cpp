@@ -163,8 +163,14 @@ TEST(Commands, EstopZeroTorqueFrameIsLoggedFromTheTickThatTookIt) {
     SCOPED_TRACE("e-stop " + std::to_string(n));
     if (n > 1) {
       ASSERT_TRUE(console->ClearFault("exo").accepted());
+      // As a console does: start once the status says the fault is gone (the link
+      // judges a start against the state the device last published, every 10 ms).
+      ASSERT_TRUE(console->WaitFor(
+          "exo", [](const DeviceInfo& d) { return d.status.state == DeviceState::kIdle; },
+          ms(2000)));
     }
-    ASSERT_TRUE(console->Start("exo").accepted());
+    const Outcome start = console->Start("exo");
+    ASSERT_TRUE(start.accepted()) << ToString(start.ack.reason) << ": " << start.ack.text;
     ASSERT_TRUE(console->SetLoa("exo", 0.5, 0.1).accepted());
     ASSERT_TRUE(console->WaitFor(
         "exo",
