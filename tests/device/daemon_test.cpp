@@ -16,6 +16,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "subprocess.hpp"
@@ -352,6 +353,216 @@ TEST(Daemon, RecordedInputsReplayBitForBitThroughLevelChanges) {
     proved = true;
   }
   if (!proved) GTEST_SKIP() << "three runs stalled before the level changes: nothing to replay";
+  std::filesystem::remove_all(dir);
+}
+
+// A recorded log as text columns: the header's names and every data row's fields.
+struct LogTable {
+  std::vector<std::string> names;
+  std::vector<std::vector<std::string>> rows;
+  std::vector<std::string> preamble;  // the comment lines and the header, as written
+  std::size_t Col(const std::string& n) const {
+    for (std::size_t c = 0; c < names.size(); ++c) {
+      if (names[c] == n) return c;
+    }
+    return names.size();
+  }
+};
+
+LogTable ReadLogTable(const std::string& path) {
+  LogTable t;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    if (line[0] == '#' || t.names.empty()) {
+      t.preamble.push_back(line);
+      if (line[0] != '#') {
+        std::stringstream hs(line);
+        for (std::string n; std::getline(hs, n, ',');) t.names.push_back(n);
+      }
+      continue;
+    }
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string v; std::getline(ss, v, ',');) f.push_back(v);
+    t.rows.push_back(std::move(f));
+  }
+  return t;
+}
+
+// Runs the daemon with --commands, writing each (delay before it [ms], command) to its
+// stdin in turn; returns its exit status (-1 if it did not exit normally). Its stdout
+// (the replies) goes to DIR/cmd.out.
+int RunWithCommands(const std::string& dir, const std::vector<std::string>& args,
+                    const std::vector<std::pair<int, std::string>>& script) {
+  int in[2];
+  if (pipe(in) != 0) return -1;
+  const pid_t pid = fork();
+  if (pid == 0) {
+    dup2(in[0], 0);
+    close(in[0]);
+    close(in[1]);
+    const int out = open((dir + "/cmd.out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int err = open((dir + "/cmd.err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(out, 1);
+    dup2(err, 2);
+    std::vector<char*> argv = {const_cast<char*>(kExe.c_str())};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(kExe.c_str(), argv.data());
+    _exit(127);
+  }
+  close(in[0]);
+  for (const auto& [delay_ms, cmd] : script) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+    const std::string line = cmd + "\n";
+    if (write(in[1], line.data(), line.size()) != static_cast<ssize_t>(line.size())) break;
+  }
+  close(in[1]);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream f(path);
+  return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+}
+
+std::size_t Count(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t at = 0; (at = text.find(what, at)) != std::string::npos; ++at) ++n;
+  return n;
+}
+
+// Issue 8: a session with everything a console does to the law — a live parameter set
+// applied while assisting (cross-faded), a Stop (its ramp, then the law's Reset), a
+// non-live set applied while ready (at once), Start, an e-stop, its clear, Start again,
+// and the shutdown at the end — is replayed from the recording alone (the sets from its
+// sidecar, mass and level from its columns) with every commanded torque bit for bit.
+TEST(Daemon, RecordedInputsReplayBitForBitThroughParameterChangesStopsAndClears) {
+  const std::string dir = TempDir();
+  Write(dir + "/sc.txt", "seed 9\nstand 1\nwalk natural 12\n");
+  const std::string def = std::string(EXOTUNE_SOURCE_DIR) + "/assets/profiles/default.json";
+  auto doc = ReadJson(def);
+  auto& p = doc["params"];
+  p["gait.k_ext.left"] = p["gait.k_ext.left"].get<double>() * 1.6;  // live
+  p["gait.k_ext.right"] = p["gait.k_ext.right"].get<double>() * 1.6;
+  p["gait.k_flex.left"] = p["gait.k_flex.left"].get<double>() * 0.5;
+  Write(dir + "/live.json", doc.dump(2));
+  p["output.torque_cutoff"] = 3.0;  // not live: only while not assisting
+  Write(dir + "/cutoff.json", doc.dump(2));
+
+  bool proved = false;
+  for (int attempt = 0; attempt < 3 && !proved; ++attempt) {
+    const int rc = RunWithCommands(
+        dir,
+        {"--sim", "--scenario", dir + "/sc.txt", "--start", "--loa", "0.5", "--duration", "9",
+         "--commands", "--record-inputs", dir + "/log.csv", "--stats-json", dir + "/stats.json",
+         "--mass", "77", "--overrun-fault-ms", "500"},
+        {{2500, "params " + dir + "/live.json"},
+         {1000, "stop"},
+         {1000, "params " + dir + "/cutoff.json"},
+         {500, "start"},
+         {1000, "estop"},
+         {500, "clear"},
+         {300, "start"}});
+    ASSERT_EQ(rc, 0) << ReadAll(dir + "/cmd.err");
+    const std::string replies = ReadAll(dir + "/cmd.out");
+    ASSERT_EQ(Count(replies, "params: accepted"), 2u) << replies;
+    ASSERT_NE(replies.find("applied with a 0.5 s cross-fade"), std::string::npos) << replies;
+    ASSERT_EQ(Count(replies, "start: accepted (reason 0: assisting)"), 2u) << replies;
+    ASSERT_NE(replies.find("clear: accepted"), std::string::npos) << replies;
+
+    const auto j = ReadJson(dir + "/stats.json");
+    const auto recorded = j["rows_recorded"].get<std::size_t>();
+    EXPECT_EQ(j["replayable_rows"].get<std::size_t>(), recorded)
+        << "no command ends the replayable part any more";
+    const LogTable t = ReadLogTable(dir + "/log.csv");
+    ASSERT_EQ(t.rows.size(), recorded);
+    const std::size_t c_version = t.Col("param_version"), c_reset = t.Col("law_reset"),
+                      c_clear = t.Col("fault_clear"), c_estop = t.Col("estop"),
+                      c_mass = t.Col("mass_kg");
+    ASSERT_LT(c_mass, t.names.size());
+    // Where each event is in the log, and the prefix a replay reads: the rows before the
+    // first loop stall (exotune-design refuses a step over twice the period).
+    std::vector<std::size_t> version_changes, resets, clears, estops;
+    std::size_t prefix = t.rows.size();
+    for (std::size_t i = 0; i < t.rows.size(); ++i) {
+      const auto& r = t.rows[i];
+      ASSERT_EQ(r.size(), t.names.size()) << "row " << i;
+      EXPECT_EQ(r[c_mass], "77");
+      if (i > 0 && r[c_version] != t.rows[i - 1][c_version]) version_changes.push_back(i);
+      if (r[c_reset] == "1") resets.push_back(i);
+      if (r[c_clear] == "1") clears.push_back(i);
+      if (r[c_estop] == "1") estops.push_back(i);
+      if (i > 0 && prefix == t.rows.size() &&
+          std::stod(r[0]) - std::stod(t.rows[i - 1][0]) > 0.0079)
+        prefix = i;
+    }
+    ASSERT_EQ(version_changes.size(), 2u);
+    ASSERT_EQ(resets.size(), 1u) << "the Stop's ramp ends with the law's Reset";
+    ASSERT_EQ(clears.size(), 1u);
+    ASSERT_EQ(estops.size(), 1u);
+    EXPECT_LT(version_changes[0], resets[0]);
+    EXPECT_LT(resets[0], version_changes[1]);
+    EXPECT_LT(estops[0], clears[0]);
+    const std::size_t last_event = clears[0] + 250;  // and a second of assistance after it
+    if (prefix < last_event) {
+      std::fprintf(stderr, "attempt %d: a loop stall %zu rows in, before the events\n", attempt,
+                   prefix);
+      continue;
+    }
+    {
+      std::ofstream out(dir + "/prefix.csv");
+      for (const auto& l : t.preamble) out << l << "\n";
+      std::ifstream in(dir + "/log.csv");
+      std::string line;
+      std::size_t data = 0;
+      bool header = false;
+      while (std::getline(in, line) && data < prefix) {
+        if (line.empty() || line[0] == '#' || !header) {
+          header = header || (!line.empty() && line[0] != '#');
+          continue;
+        }
+        out << line << "\n";
+        ++data;
+      }
+    }
+    double max_tau = 0.0;
+    for (std::size_t i = 0; i < prefix; ++i)
+      max_tau = std::max(max_tau, std::abs(std::stod(t.rows[i][t.Col("tau_cmd_l_Nm")])));
+    EXPECT_GT(max_tau, 2.0) << "the log has real assistance in it";
+
+    // The recording alone: its sets (the sidecar, named since the prefix has another
+    // name), its mass and its level.
+    const auto rep =
+        exotune::test::Run({kDesign, "replay", "--input", dir + "/prefix.csv", "--recorded-params",
+                            dir + "/log.csv.params.jsonl", "--out", dir + "/out.csv",
+                            "--rate-tolerance", "1", "--check-recorded"});
+    EXPECT_EQ(rep.status, 0) << rep.err;
+    EXPECT_NE(rep.err.find("reproduced bit-for-bit"), std::string::npos) << rep.err;
+    EXPECT_NE(rep.err.find("the recording's version 1, then 2 recorded change(s)"),
+              std::string::npos)
+        << rep.err;
+    // The designed profile throughout instead (the changes not applied): the torque
+    // differs from the first change on, so the test above could fail.
+    const auto other = exotune::test::Run({kDesign, "replay", "--params", def, "--input",
+                                           dir + "/prefix.csv", "--out", dir + "/out2.csv",
+                                           "--rate-tolerance", "1", "--check-recorded"});
+    EXPECT_EQ(other.status, 1) << other.err;
+    EXPECT_NE(other.err.find("records 2 parameter change(s)"), std::string::npos) << other.err;
+    EXPECT_NE(other.err.find("differ from the replay from line " +
+                             std::to_string(version_changes[0] + 4)),
+              std::string::npos)
+        << other.err;
+    if (prefix == t.rows.size()) {
+      std::fprintf(stderr, "the whole log replayed, the shutdown included (%zu rows)\n", prefix);
+    }
+    proved = true;
+  }
+  if (!proved) GTEST_SKIP() << "three runs stalled before the events: nothing to replay";
   std::filesystem::remove_all(dir);
 }
 

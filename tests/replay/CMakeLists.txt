@@ -4,7 +4,7 @@
 set(_replay_src ${CMAKE_SOURCE_DIR}/app/design)
 exotune_add_test(NAME exotune_test_replay
   SOURCES test_replay_input.cpp test_replay_run.cpp test_replay_compare.cpp
-          test_replay_number.cpp
+          test_replay_number.cpp test_replay_params.cpp
           ${_replay_src}/replay_input.cpp ${_replay_src}/replay_run.cpp
           ${_replay_src}/replay_compare.cpp ${_replay_src}/replay_number.cpp
           ${_replay_src}/replay_params.cpp

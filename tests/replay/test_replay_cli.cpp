@@ -3,9 +3,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "replay_log.hpp"
 #include "replay_test_util.hpp"
 
 namespace exotune::replay {
@@ -290,6 +292,144 @@ TEST_F(ReplayCompareCli, SwitchedOffSpringsGiveZeroTorqueAndNoSimilarity) {
   EXPECT_EQ(s["left"]["b"]["peak_ext_Nm"], 0.0);
   EXPECT_EQ(s["left"]["b"]["pos_work_J"], 0.0);
   EXPECT_TRUE(s["left"]["cosine_similarity"].is_null());  // NaN: B is all zero
+}
+
+// A walking log whose param_version goes from 1 to 2 at row 500, and its sidecar: version
+// 1 the table's defaults, version 2 twice the extension stiffness, cross-faded over 0.5 s.
+class RecordedParamsCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    v2_[ParamId::kGaitKExtLeft] = 2.0 * v1_[ParamId::kGaitKExtLeft];
+    v2_[ParamId::kGaitKExtRight] = 2.0 * v1_[ParamId::kGaitKExtRight];
+    test::WriteParams(F("v1.json"), v1_);
+    test::WriteParams(F("v2.json"), v2_);
+    std::vector<std::string> cols = kWalkColumns;
+    cols.push_back("param_version");
+    test::WriteText(F("log.csv"), test::MakeLog(cols, 1000, [&](const std::string& c, int i) {
+                      if (c == "param_version") return std::string(i < 500 ? "1" : "2");
+                      return WalkValue(c, i, 0.35);
+                    }));
+    test::WriteText(F("log.csv.params.jsonl"), Set(1, -1.0, 0.0, v1_) + Set(2, 2.0, 0.5, v2_));
+  }
+  static std::string Set(std::uint64_t v, double t_s, double fade_s, const ctl::ParamSet& p) {
+    char buf[kMaxParamRecordChars];
+    return std::string(buf, FormatParamRecord(v, t_s, fade_s, p, buf, sizeof buf));
+  }
+  std::string F(const std::string& n) const { return dir_.File(n); }
+  test::RunResult Run(const std::string& out, std::vector<std::string> extra = {}) {
+    std::vector<std::string> args = {"replay", "--input", F("log.csv"), "--out", F(out)};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return RunDesign(args, dir_.File(""));
+  }
+  ctl::ParamSet v1_ = ctl::ParamSet::Defaults(), v2_ = v1_;
+  test::TempDir dir_;
+};
+
+// Without --params the recorded sets are followed: version 1, then a cross-fade to
+// version 2 from row 500 over 125 ticks; with --params the profile is used throughout
+// (a note names the change not applied), unless --follow-recorded-params.
+TEST_F(RecordedParamsCli, TheRecordedChangeIsFollowedUnlessAProfileIsGiven) {
+  const auto follow = Run("follow.csv");
+  ASSERT_EQ(follow.status, 0) << follow.err;
+  EXPECT_TRUE(Contains(follow.err, "the recording's version 1, then 1 recorded change(s)"))
+      << follow.err;
+  EXPECT_FALSE(Contains(follow.err, "table's defaults")) << follow.err;
+  const auto out = test::ReadCsv(F("follow.csv"));
+  // The extension spring's stiffness the law used: tau_ext / (theta_ext_eq - hip).
+  const double eq = v1_[ParamId::kGaitThetaExtEqLeft];
+  auto k_ext = [&](std::size_t i) {
+    return out["tau_ext_l_Nm_per_kg"][i] / (eq - out["hip_l_rad"][i]);
+  };
+  const double k1 = v1_[ParamId::kGaitKExtLeft], k2 = v2_[ParamId::kGaitKExtLeft];
+  std::size_t blended = 0, checked = 0;
+  for (std::size_t i = 0; i < out.rows(); ++i) {
+    if (out["hip_l_rad"][i] < eq + 0.05) continue;  // the spring is silent or tiny
+    ++checked;
+    const double k = k_ext(i);
+    if (i < 500) {
+      EXPECT_NEAR(k, k1, 1e-9) << "row " << i;
+    }
+    if (i >= 625) {
+      EXPECT_NEAR(k, k2, 1e-9) << "row " << i;
+    }
+    if (i >= 500 && i < 624) {
+      EXPECT_GT(k, k1 + 1e-6) << "row " << i;
+      EXPECT_LT(k, k2 - 1e-6) << "row " << i;
+      // The blend's weight is the time faded so far over 0.5 s (the rows' 1/250 s).
+      EXPECT_NEAR(k, k1 + (k2 - k1) * static_cast<double>(i - 499) * 0.004 / 0.5, 1e-9);
+      ++blended;
+    }
+  }
+  EXPECT_GT(checked, 300u);
+  EXPECT_GT(blended, 20u);
+
+  const auto fixed = Run("fixed.csv", {"--params", F("v1.json")});
+  ASSERT_EQ(fixed.status, 0) << fixed.err;
+  EXPECT_TRUE(Contains(fixed.err,
+                       "records 1 parameter change(s) (the first on line 502); not "
+                       "applied"))
+      << fixed.err;
+  const auto a = test::ReadCsv(F("fixed.csv"));
+  for (std::size_t i = 0; i < 500; ++i) ASSERT_EQ(a["tau_cmd_l_Nm"][i], out["tau_cmd_l_Nm"][i]);
+  EXPECT_NE(a["tau_cmd_l_Nm"], out["tau_cmd_l_Nm"]);
+
+  const auto on_top = Run("on_top.csv", {"--params", F("v1.json"), "--follow-recorded-params"});
+  ASSERT_EQ(on_top.status, 0) << on_top.err;
+  EXPECT_EQ(test::ReadText(F("on_top.csv")), test::ReadText(F("follow.csv")));
+  // --compare: B (version 2 throughout) does not follow; A does.
+  const auto cmp = Run("cmp.csv", {"--compare", F("v2.json")});
+  ASSERT_EQ(cmp.status, 0) << cmp.err;
+  const auto c = test::ReadCsv(F("cmp.csv"));
+  EXPECT_EQ(c["a_tau_cmd_l_Nm"], out["tau_cmd_l_Nm"]);
+  EXPECT_NE(c["b_tau_cmd_l_Nm"], out["tau_cmd_l_Nm"]);
+  EXPECT_NEAR(c["b_tau_cmd_l_Nm"][900], out["tau_cmd_l_Nm"][900], 1e-6)
+      << "long after the fade, A runs B's set (the same torque once the filters forget)";
+}
+
+TEST_F(RecordedParamsCli, AMissingSidecarIsAnErrorThatSaysWhatToDo) {
+  std::filesystem::rename(F("log.csv.params.jsonl"), F("elsewhere.jsonl"));
+  const auto r = Run("out.csv");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(Contains(r.err, F("log.csv.params.jsonl") + ": cannot open the parameter sets"))
+      << r.err;
+  EXPECT_TRUE(Contains(r.err, "--recorded-params FILE")) << r.err;
+  const auto named = Run("out.csv", {"--recorded-params", F("elsewhere.jsonl")});
+  EXPECT_EQ(named.status, 0) << named.err;
+  // A profile throughout needs no sidecar.
+  EXPECT_EQ(Run("out.csv", {"--params", F("v1.json")}).status, 0);
+}
+
+TEST_F(RecordedParamsCli, AVersionTheSidecarLacksNamesTheLogsLineAndColumn) {
+  test::WriteText(F("log.csv.params.jsonl"), Set(1, -1.0, 0.0, v1_) + Set(3, 2.0, 0.5, v2_));
+  const auto r = Run("out.csv");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(Contains(r.err, "log.csv line 502, column 'param_version': version 2 is not in " +
+                                  F("log.csv.params.jsonl")))
+      << r.err;
+}
+
+TEST_F(RecordedParamsCli, AMalformedSidecarNamesItsLine) {
+  test::WriteText(F("log.csv.params.jsonl"),
+                  Set(1, -1.0, 0.0, v1_) + "{\"version\": 2, \"params\": {\n");
+  const auto r = Run("out.csv");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(Contains(r.err, F("log.csv.params.jsonl") + " line 2: not a JSON object")) << r.err;
+}
+
+TEST_F(RecordedParamsCli, FollowingNeedsAParamVersionColumn) {
+  test::WriteText(F("plain.csv"), WalkLog(300));
+  const auto r = RunDesign({"replay", "--input", F("plain.csv"), "--out", F("out.csv"), "--params",
+                            F("v1.json"), "--follow-recorded-params"},
+                           dir_.File(""));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(Contains(
+      r.err, "--follow-recorded-params: " + F("plain.csv") + " has no param_version column"))
+      << r.err;
+  // A log without the column replays as it always did: --params, or the table's defaults.
+  const auto old =
+      RunDesign({"replay", "--input", F("plain.csv"), "--out", F("out.csv")}, dir_.File(""));
+  EXPECT_EQ(old.status, 0) << old.err;
+  EXPECT_TRUE(Contains(old.err, "using the parameter table's defaults")) << old.err;
 }
 
 }  // namespace

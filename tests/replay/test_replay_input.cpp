@@ -324,5 +324,65 @@ TEST(ReplayInput, LoaColumnsAreReadAndEachBadValueNamesLineAndColumn) {
   EXPECT_NE(std::string(e.what()).find("come together"), std::string::npos) << e.what();
 }
 
+// The law's event columns (param_version and after): read when present, and each bad
+// value an error naming the line and the column, --nan-as-fault or not.
+TEST(ReplayInput, EventColumnsAreReadAndEachBadValueNamesLineAndColumn) {
+  std::vector<std::string> cols = kMinimal;
+  cols.insert(cols.end(), {"param_version", "mass_kg", "law_reset", "fault_clear", "fault_raised",
+                           "ramp_frozen"});
+  auto with = [&](const std::string& column, const std::string& bad, int bad_row) {
+    return MakeLog(cols, 6, [&](const std::string& c, int i) {
+      if (c == column && i == bad_row) return bad;
+      if (c == "param_version") return std::string(i < 3 ? "1" : "2");
+      if (c == "mass_kg") return std::string("72.5");
+      if (c == "fault_raised") return std::string(i == 2 ? "41" : "0");
+      if (c == "law_reset" || c == "fault_clear") return std::string(i == 4 ? "1" : "0");
+      if (c == "ramp_frozen") return std::string(i >= 3 ? "1" : "0");
+      return Pose(c, i);
+    });
+  };
+  const auto log = ParseInputLog(with("", "", -1), "log.csv", {});
+  ASSERT_TRUE(log.has_param_version());
+  ASSERT_TRUE(log.has_mass());
+  EXPECT_EQ(log.param_version[2], 1.0);
+  EXPECT_EQ(log.param_version[3], 2.0);
+  EXPECT_EQ(log.mass_kg[5], 72.5);
+  EXPECT_EQ(log.fault_raised[2], 41.0);
+  EXPECT_EQ(log.law_reset[4], 1);
+  EXPECT_EQ(log.fault_clear[3], 0);
+  EXPECT_EQ(log.ramp_frozen[3], 1);
+  EXPECT_FALSE(ParseInputLog(MakeLog(kMinimal, 3, Pose), "log.csv", {}).has_param_version());
+
+  struct Case {
+    std::string column, value, what;
+  };
+  for (const Case& c : std::vector<Case>{
+           {"param_version", "0", "a parameter version is an integer >= 1, got 0"},
+           {"param_version", "2.5", "a parameter version is an integer >= 1, got 2.5"},
+           {"param_version", "nan", "non-finite value"},
+           {"param_version", "v2", "not a number: 'v2'"},
+           {"mass_kg", "12", "body mass must be in (20, 250) kg, got 12"},
+           {"mass_kg", "inf", "non-finite value"},
+           {"fault_raised", "44",
+            "a raised fault is 0 or the number of a latching fault (1-95 but 44, "
+            "controller/fault.hpp), got 44"},
+           {"fault_raised", "96",
+            "a raised fault is 0 or the number of a latching fault (1-95 but 44, "
+            "controller/fault.hpp), got 96"},
+           {"fault_raised", "3.5",
+            "a raised fault is 0 or the number of a latching fault (1-95 but 44, "
+            "controller/fault.hpp), got 3.5"},
+           {"law_reset", "2", "must be 0 or 1, got '2'"},
+           {"fault_clear", "yes", "must be 0 or 1, got 'yes'"},
+           {"ramp_frozen", "-1", "must be 0 or 1, got '-1'"}}) {
+    ReadOptions o;
+    o.nan_as_fault = true;
+    const auto e = ErrorOf(with(c.column, c.value, 4), o);
+    EXPECT_EQ(e.line(), 6u) << c.column << " " << c.value;
+    EXPECT_EQ(e.column(), c.column);
+    EXPECT_EQ(std::string(e.what()), "log.csv line 6, column '" + c.column + "': " + c.what);
+  }
+}
+
 }  // namespace
 }  // namespace exotune::replay
