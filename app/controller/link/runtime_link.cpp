@@ -1,5 +1,9 @@
 #include "link/runtime_link.hpp"
 
+#include <time.h>
+
+#include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <utility>
@@ -175,20 +179,59 @@ link::DeviceStatus ToLinkStatus(const RuntimeStatus& s) {
   return d;
 }
 
+namespace {
+
+std::uint64_t MonotonicUs() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return std::uint64_t(ts.tv_sec) * 1000000u + std::uint64_t(ts.tv_nsec) / 1000u;
+}
+
+void SleepUntilUs(std::uint64_t t_us) {
+  timespec ts{};
+  ts.tv_sec = time_t(t_us / 1000000u);
+  ts.tv_nsec = long(t_us % 1000000u) * 1000;
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+}  // namespace
+
 TelemetryBridge::TelemetryBridge(DeviceRuntime* rt, link::LinkServer* server, std::string firmware)
     : rt_(rt), server_(server), firmware_(std::move(firmware)) {
   thread_ = std::thread([this] {
+    // The loop queues a tick's record within ~100 µs of waking (compute p99, README
+    // "Measured"), one period after the previous tick woke. So the bridge sleeps until
+    // then and looks again in short, growing steps while nothing has come: a sample waits
+    // about kFirstLook_us here instead of up to the 2 ms a fixed poll made it wait (the
+    // link bench's p50 was 1.2 ms with that, of which DDS was a few hundred µs).
+    constexpr std::uint64_t kFirstLook_us = 150, kStepMin_us = 100, kStepMax_us = 2000;
+    const auto period_us = std::uint64_t(1e6 / rt_->config().rate_hz);
     TelemetryRecord rec;
-    auto next_status = std::chrono::steady_clock::now();
+    std::uint64_t next_status_us = MonotonicUs(), step_us = kStepMin_us;
     while (!stop_.load()) {
-      while (rt_->telemetry().TryPop(&rec)) server_->PushTelemetry(ToLinkTelemetry(rec));
-      if (std::chrono::steady_clock::now() >= next_status) {
+      std::uint64_t last_t_us = 0;
+      while (rt_->telemetry().TryPop(&rec)) {
+        server_->PushTelemetry(ToLinkTelemetry(rec));
+        last_t_us = rec.t_us;
+      }
+      const std::uint64_t now_us = MonotonicUs();
+      if (now_us >= next_status_us) {
         link::DeviceStatus st = ToLinkStatus(rt_->status());
         st.firmware_profile.Set(firmware_);
         server_->UpdateStatus(st);
-        next_status += std::chrono::milliseconds(10);
+        next_status_us += 10000;
+        if (next_status_us < now_us) next_status_us = now_us + 10000;  // after a stall
       }
-      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      std::uint64_t wake_us;
+      if (last_t_us != 0 && last_t_us + period_us + kFirstLook_us > now_us) {
+        wake_us = last_t_us + period_us + kFirstLook_us;  // the next tick's record
+        step_us = kStepMin_us;
+      } else {
+        wake_us = now_us + step_us;  // late or not running: look again, less and less often
+        step_us = std::min(2 * step_us, kStepMax_us);
+      }
+      SleepUntilUs(std::min(wake_us, next_status_us));
     }
   });
 }

@@ -42,7 +42,8 @@ link::DeviceStatus ToLinkStatus(const RuntimeStatus& s);
 
 class TelemetryBridge {
  public:
-  // Starts the thread: telemetry every ~2 ms (all that is queued), status every 10 ms.
+  // Starts the thread: telemetry about 150 µs after each tick (all that is queued; it
+  // sleeps until the next tick's record is due), status every 10 ms.
   // `firmware`: what the status reports as the firmware profile (e.g. "ak80-9 (simulated)").
   TelemetryBridge(DeviceRuntime* rt, link::LinkServer* server, std::string firmware = {});
   ~TelemetryBridge();
