@@ -369,10 +369,22 @@ int main(int argc, char** argv) {
         return v;
       };
       for (int i = 0; i < n; ++i) {
+        // Each e-stop while assisting: clear, wait until the status says idle (the link
+        // judges a start against the last published state), start, and wait until the
+        // level is rising.
         client->ClearFault(dev);
+        client->WaitFor(
+            dev,
+            [](const link::DeviceInfo& d) { return d.status.state == link::DeviceState::kIdle; },
+            ms(2000));
         client->Start(dev);
         client->SetLoa(dev, 0.5, 1.0);
-        std::this_thread::sleep_for(ms(40));
+        client->WaitFor(
+            dev,
+            [](const link::DeviceInfo& d) {
+              return d.status.state == link::DeviceState::kAssisting && d.status.loa > 0.0;
+            },
+            ms(2000));
         const std::size_t before = lines().size();
         link::Command c;
         c.device_id = dev;
