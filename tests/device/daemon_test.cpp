@@ -175,8 +175,10 @@ TEST(Daemon, RecordedInputsReplayBitForBit) {
     const auto rows = j["rows_recorded"].get<std::size_t>();
     const auto replayable = j["replayable_rows"].get<std::size_t>();
     EXPECT_GT(rows, 2000u);
-    // Normally only the shutdown ramp is not replayable; a loop stall (a loaded machine,
-    // a sanitizer build) ends the replayable part early, and the prefix below copes.
+    // Every row is replayable (the shutdown too) unless a row could not be queued; a loop
+    // stall (a loaded machine, a sanitizer build) makes a step the replay refuses, and
+    // the prefix below ends before it.
+    EXPECT_EQ(replayable, rows);
     if (replayable <= rows - 200) {
       std::fprintf(stderr, "attempt %d: %zu of %zu rows replayable (a loop stall)\n", attempt,
                    replayable, rows);
