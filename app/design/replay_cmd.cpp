@@ -169,9 +169,13 @@ int RunSingle(const Args& a, const rp::InputLog& log, const ctl::ParamSet& param
   double max_diff_Nm = 0.0;
   std::size_t first_diff_row = log.rows;
   std::size_t fault_row = log.rows;
+  ctl::Fault first_fault = ctl::Fault::kNone;  // the law's may be cleared by the end
   RunAndWrite(replay, log, w, format, a.threads,
               [&](std::size_t i, const ctl::ControllerOutput& o) {
-                if (o.fault != ctl::Fault::kNone && fault_row == log.rows) fault_row = i;
+                if (o.fault != ctl::Fault::kNone && fault_row == log.rows) {
+                  fault_row = i;
+                  first_fault = o.fault;
+                }
                 if (recorded) {
                   for (std::size_t s = 0; s < 2; ++s) {
                     const double want = log.recorded_tau_cmd_Nm[s][i];
@@ -191,8 +195,7 @@ int RunSingle(const Args& a, const rp::InputLog& log, const ctl::ParamSet& param
                log.time_s.back() - log.time_s.front(), a.out.c_str());
   if (fault_row < log.rows) {
     std::fprintf(stderr, "replay: fault %s latched at line %zu (time_s %.6g)\n",
-                 FaultText(replay.controller().fault()).c_str(), log.line_of(fault_row),
-                 log.time_s[fault_row]);
+                 FaultText(first_fault).c_str(), log.line_of(fault_row), log.time_s[fault_row]);
   }
   int rc = 0;
   if (recorded) {
