@@ -568,4 +568,72 @@ TEST(Daemon, RecordedInputsReplayBitForBitThroughParameterChangesStopsAndClears)
   std::filesystem::remove_all(dir);
 }
 
+// Issue 8: a device fault (the right motor's replies lost: fault 41, raised into the law
+// by the runtime's supervision, the motors out of motor mode) and its clear (re-activation,
+// then Start) are in the log, so the replay follows the fault ramp and the restart.
+TEST(Daemon, RecordedInputsReplayBitForBitThroughADeviceFaultAndItsClear) {
+  const std::string dir = TempDir();
+  Write(dir + "/sc.txt", "seed 4\nstand 1\nwalk natural 10\nat 3 can_reply_loss right 0.3\n");
+  bool proved = false;
+  for (int attempt = 0; attempt < 3 && !proved; ++attempt) {
+    const int rc =
+        RunWithCommands(dir,
+                        {"--sim", "--scenario", dir + "/sc.txt", "--start", "--loa", "0.5",
+                         "--duration", "7", "--commands", "--record-inputs", dir + "/log.csv",
+                         "--stats-json", dir + "/stats.json", "--overrun-fault-ms", "500"},
+                        // A clear restarts from level 0 (it never jumps back): ask for one again.
+                        {{4500, "clear"}, {700, "start"}, {100, "loa 0.5 0.1"}});
+    ASSERT_EQ(rc, 0) << ReadAll(dir + "/cmd.err");
+    const std::string replies = ReadAll(dir + "/cmd.out");
+    ASSERT_NE(replies.find("clear: accepted"), std::string::npos) << replies;
+    ASSERT_NE(replies.find("start: accepted (reason 0: assisting)"), std::string::npos) << replies;
+    const auto j = ReadJson(dir + "/stats.json");
+    EXPECT_EQ(j["fault"], 0) << "cleared";
+    const LogTable t = ReadLogTable(dir + "/log.csv");
+    const std::size_t c_raised = t.Col("fault_raised"), c_clear = t.Col("fault_clear");
+    std::size_t raised_at = 0, cleared_at = 0, prefix = t.rows.size();
+    for (std::size_t i = 0; i < t.rows.size(); ++i) {
+      if (t.rows[i][c_raised] != "0" && raised_at == 0) {
+        EXPECT_EQ(t.rows[i][c_raised], "41");
+        raised_at = i;
+      }
+      if (t.rows[i][c_clear] == "1") cleared_at = i;
+      if (i > 0 && prefix == t.rows.size() &&
+          std::stod(t.rows[i][0]) - std::stod(t.rows[i - 1][0]) > 0.0079)
+        prefix = i;
+    }
+    ASSERT_GT(raised_at, 0u) << "the fault raised into the law is in the log";
+    ASSERT_GT(cleared_at, raised_at);
+    if (prefix < cleared_at + 250) {
+      std::fprintf(stderr, "attempt %d: a loop stall %zu rows in\n", attempt, prefix);
+      continue;
+    }
+    {
+      std::ofstream out(dir + "/prefix.csv");
+      for (const auto& l : t.preamble) out << l << "\n";
+      for (std::size_t i = 0; i < prefix; ++i) {
+        for (std::size_t c = 0; c < t.rows[i].size(); ++c) out << (c ? "," : "") << t.rows[i][c];
+        out << "\n";
+      }
+    }
+    double after_restart = 0.0;
+    for (std::size_t i = cleared_at; i < prefix; ++i)
+      after_restart =
+          std::max(after_restart, std::abs(std::stod(t.rows[i][t.Col("tau_cmd_l_Nm")])));
+    EXPECT_GT(after_restart, 0.5) << "assistance again after the clear";
+    const auto rep =
+        exotune::test::Run({kDesign, "replay", "--input", dir + "/prefix.csv", "--recorded-params",
+                            dir + "/log.csv.params.jsonl", "--out", dir + "/out.csv",
+                            "--rate-tolerance", "1", "--check-recorded"});
+    EXPECT_EQ(rep.status, 0) << rep.err;
+    EXPECT_NE(rep.err.find("reproduced bit-for-bit"), std::string::npos) << rep.err;
+    EXPECT_NE(rep.err.find("(41) latched at line " + std::to_string(raised_at + 4)),
+              std::string::npos)
+        << rep.err;
+    proved = true;
+  }
+  if (!proved) GTEST_SKIP() << "three runs stalled before the clear: nothing to replay";
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
