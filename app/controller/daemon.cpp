@@ -146,7 +146,11 @@ void CommandReader(DeviceRuntime* rt, SimExoskeleton* sim, std::atomic<bool>* qu
       std::vector<std::string> w;
       for (std::string s; in >> s;) w.push_back(s);
       try {
-        sim->Inject(ParseFaultSpec(0.0, w));
+        if (w.size() == 1 && w[0] == "nan_torque") {
+          rt->InjectNonFiniteOutput();  // the law's torque as NaN at the next tick
+        } else {
+          sim->Inject(ParseFaultSpec(0.0, w));
+        }
         r = {true, Reason::kOk, "injected"};
       } catch (const std::exception& e) {
         std::printf("error: %s\n", e.what());

@@ -166,9 +166,39 @@ struct FaultCase {
   std::string inject;  // the scenario "at" line's fault part, or "estop" / "overrun"
   Fault expected;
   bool exits_motor_mode;
-  double detect_s;    // bound on detection latency
-  bool clears_after;  // the fault goes away by itself (the cause is temporary)
+  double detect_s;       // bound on detection latency
+  bool clears_after;     // the fault goes away by itself (the cause is temporary)
+  double lasts_s = 1.0;  // how long the cause lasts when it is temporary
 };
+
+// One sample's sensor and filter packets (valid checksums, valid flags set) with the
+// given filter pitch.
+std::vector<std::uint8_t> SamplePackets(float pitch_rad) {
+  namespace mip = device::mip;
+  std::vector<std::uint8_t> bytes;
+  std::uint8_t d[14];
+  mip::PayloadBuilder sb;
+  for (int k = 0; k < 3; ++k) mip::PutF32(d + 4 * k, k == 2 ? -1.0f : 0.0f);
+  sb.AddField(0x04, {d, 12});
+  for (int k = 0; k < 3; ++k) mip::PutF32(d + 4 * k, 0.0f);
+  sb.AddField(0x05, {d, 12});
+  std::array<std::uint8_t, mip::kMaxPacket> pkt{};
+  std::size_t n = sb.BuildPacket(mip::kSensorDataSet, pkt);
+  bytes.insert(bytes.end(), pkt.begin(), pkt.begin() + long(n));
+  mip::PayloadBuilder fb;
+  mip::PutU16(d, 2);
+  mip::PutU16(d + 2, 1);
+  mip::PutU16(d + 4, 0);
+  fb.AddField(0x10, {d, 6});
+  mip::PutF32(d, 0.0f);
+  mip::PutF32(d + 4, pitch_rad);
+  mip::PutF32(d + 8, 0.0f);
+  mip::PutU16(d + 12, 1);
+  fb.AddField(0x05, {d, 14});
+  n = fb.BuildPacket(mip::kFilterDataSet, pkt);
+  bytes.insert(bytes.end(), pkt.begin(), pkt.begin() + long(n));
+  return bytes;
+}
 
 class FaultReaction : public ::testing::TestWithParam<FaultCase> {};
 
@@ -184,42 +214,20 @@ TEST_P(FaultReaction, TorqueRampsToZeroFaultLatchedResumesOnlyAfterClear) {
     if (j == std::string::npos) j = fc.inject.size();
     words.push_back(fc.inject.substr(i, j - i));
   }
-  const double kFaultLasts_s = 1.0;
   if (fc.inject == "estop") {
     rig.rt->EStop();
+  } else if (fc.inject == "nan_torque") {
+    rig.rt->InjectNonFiniteOutput();
   } else if (fc.inject == "overrun") {
     rig.Tick(30'000);
   } else if (fc.inject == "nan") {
     // A torso sample whose pitch is NaN (valid flags set): the law's input guard.
-    namespace mip = device::mip;
-    std::vector<std::uint8_t> bytes;
-    std::uint8_t d[14];
-    mip::PayloadBuilder sb;
-    for (int k = 0; k < 3; ++k) mip::PutF32(d + 4 * k, k == 2 ? -1.0f : 0.0f);
-    sb.AddField(0x04, {d, 12});
-    for (int k = 0; k < 3; ++k) mip::PutF32(d + 4 * k, 0.0f);
-    sb.AddField(0x05, {d, 12});
-    std::array<std::uint8_t, mip::kMaxPacket> pkt{};
-    std::size_t n = sb.BuildPacket(mip::kSensorDataSet, pkt);
-    bytes.insert(bytes.end(), pkt.begin(), pkt.begin() + long(n));
-    mip::PayloadBuilder fb;
-    mip::PutU16(d, 2);
-    mip::PutU16(d + 2, 1);
-    mip::PutU16(d + 4, 0);
-    fb.AddField(0x10, {d, 6});
-    mip::PutF32(d, 0.0f);
-    mip::PutF32(d + 4, std::nanf(""));
-    mip::PutF32(d + 8, 0.0f);
-    mip::PutU16(d + 12, 1);
-    fb.AddField(0x05, {d, 14});
-    n = fb.BuildPacket(mip::kFilterDataSet, pkt);
-    bytes.insert(bytes.end(), pkt.begin(), pkt.begin() + long(n));
-    rig.world->port(2).Inject(bytes);
+    rig.world->port(2).Inject(SamplePackets(std::nanf("")));
     // ... and it stays the latest sample for a tick (well within safety.stale_timeout).
     rig.world->Inject(ParseFaultSpec(0.0, {"imu_dropout", "torso", "0.006"}));
   } else {
     ScheduledFault f = ParseFaultSpec(0.0, words);
-    if (fc.clears_after) f.duration_s = kFaultLasts_s;
+    if (fc.clears_after) f.duration_s = fc.lasts_s;
     rig.world->Inject(f);
   }
   rig.Seconds(1.5);
@@ -265,7 +273,7 @@ TEST_P(FaultReaction, TorqueRampsToZeroFaultLatchedResumesOnlyAfterClear) {
   // Latched: Start is refused, nothing but zero torque goes out.
   EXPECT_EQ(rig.Do(DeviceRuntime::Command::Kind::kStart).reason, Reason::kFaultLatched);
   if (!fc.clears_after) return;
-  rig.Seconds(kFaultLasts_s);  // the cause is gone
+  rig.Seconds(1.0);  // the cause is gone
   const CommandResult clear = rig.Do(DeviceRuntime::Command::Kind::kClearFault);
   ASSERT_TRUE(clear.accepted) << clear.text;
   for (int i = 0; i < 500 && rig.state() != RunState::kReady; ++i) rig.Tick();
@@ -299,7 +307,20 @@ INSTANTIATE_TEST_SUITE_P(
         FaultCase{"CanDown", "can_down", Fault::kCanInterfaceDown, true, 0.01, true},
         FaultCase{"Estop", "estop", Fault::kEstop, false, 0.005, true},
         FaultCase{"Overrun", "overrun", Fault::kTickOverrun, false, 0.005, true},
-        FaultCase{"NonFiniteSample", "nan", Fault::kNonFiniteInput, false, 0.005, true}),
+        FaultCase{"NonFiniteSample", "nan", Fault::kNonFiniteInput, false, 0.005, true},
+        // Intermittent corruption (one sample in 2): samples still arrive, so it is the
+        // checksum fault, not stale (11 rejected stretches at 125 a second: ~90 ms).
+        FaultCase{"ImuChecksumRight", "imu_corrupt right 1 2", Fault::kImuChecksum, false, 0.12,
+                  true},
+        // A 50 ms bus-off, then the kernel's restart (restart-ms): the ramp and the exit
+        // frame reach the motors once the controller is back.
+        FaultCase{"CanBusOff", "can_bus_off", Fault::kCanBusOff, true, 0.005, true, 0.05},
+        // One reply in 2 unreadable: more than 3 a second, while replies still arrive.
+        FaultCase{"CanReplyCorrupt", "can_reply_corrupt left 1 2", Fault::kCanReplyCorrupt, true,
+                  0.04, true},
+        FaultCase{"CanUnknownMotor", "can_stranger 1 3", Fault::kCanUnknownMotor, true, 0.005,
+                  true},
+        FaultCase{"NonFiniteTorque", "nan_torque", Fault::kNonFiniteOutput, false, 0.005, true}),
     [](const auto& info) { return std::string(info.param.name); });
 
 TEST(DeviceRuntime, ConsoleLossHoldsTheLevelAndFreezesTheRamp) {

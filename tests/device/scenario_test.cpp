@@ -41,6 +41,31 @@ TEST(Scenario, ParsesActivitiesFaultsAndSettings) {
   EXPECT_GT(s.duration_s(), 20.0 + 1.0);  // sit_to_stand adds its own duration
 }
 
+TEST(Scenario, ParsesTheBusAndCorruptionFaultsWithTheirDefaults) {
+  const Scenario s = Scenario::FromText(
+      "stand 2\nat 1 can_bus_off 0.05\nat 1 can_reply_corrupt right 1\n"
+      "at 1 can_reply_corrupt left 1 5\nat 1 can_stranger\nat 1 can_stranger 2 9\n"
+      "at 1 imu_corrupt torso\nat 1 imu_corrupt left 1 3\n",
+      kNormative);
+  ASSERT_EQ(s.faults().size(), 7u);
+  EXPECT_EQ(s.faults()[0].kind, FaultKind::kCanBusOff);
+  EXPECT_DOUBLE_EQ(s.faults()[0].duration_s, 0.05);
+  EXPECT_EQ(s.faults()[1].kind, FaultKind::kCanReplyCorrupt);
+  EXPECT_EQ(s.faults()[1].target, 1);
+  EXPECT_EQ(s.faults()[1].code, 2) << "one reply in 2 by default";
+  EXPECT_EQ(s.faults()[2].code, 5);
+  EXPECT_EQ(s.faults()[3].kind, FaultKind::kCanStranger);
+  EXPECT_EQ(s.faults()[3].code, 3) << "motor ID 3 by default";
+  EXPECT_EQ(s.faults()[4].code, 9);
+  EXPECT_EQ(s.faults()[5].code, 1) << "every packet by default";
+  EXPECT_EQ(s.faults()[6].code, 3);
+  EXPECT_NE(ErrorOf("stand 1\nat 1 imu_corrupt left 1 0\n").find("1..1000"), std::string::npos);
+  EXPECT_NE(ErrorOf("stand 1\nat 1 can_reply_corrupt left 1 2.5\n").find("1..1000"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("stand 1\nat 1 can_stranger 1 256\n").find("0..255"), std::string::npos);
+  EXPECT_NE(ErrorOf("stand 1\nat 1 can_bus_off 1 2\n").find("unexpected"), std::string::npos);
+}
+
 TEST(Scenario, ErrorsNameTheLine) {
   EXPECT_NE(ErrorOf("stand 2\nwalk sideways 3\n").find("sc.txt:2"), std::string::npos);
   EXPECT_NE(ErrorOf("stand -1\n").find("sc.txt:1"), std::string::npos);

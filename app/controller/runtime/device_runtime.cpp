@@ -265,6 +265,9 @@ CommandResult DeviceRuntime::SetCalibration(const std::array<double, 3>& offsets
 }
 
 void DeviceRuntime::EStop() noexcept { estops_.fetch_add(1, std::memory_order_acq_rel); }
+void DeviceRuntime::InjectNonFiniteOutput() noexcept {
+  nan_injections_.fetch_add(1, std::memory_order_acq_rel);
+}
 void DeviceRuntime::FreezeRamp(bool frozen) noexcept {
   frozen_.store(frozen, std::memory_order_release);
 }
@@ -768,10 +771,18 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
   const bool torque_allowed =
       law_runs && (state_ == RunState::kAssisting || state_ == RunState::kStopping ||
                    state_ == RunState::kFault);
-  for (double& t : tau) {
+  const std::uint32_t nan_n = nan_injections_.load(std::memory_order_acquire);
+  const bool inject_nan = nan_n != nan_taken_;
+  nan_taken_ = nan_n;
+  for (std::size_t i = 0; i < 2; ++i) {
+    double& t = tau[i];
+    if (inject_nan) t = std::nan("");
     if (!torque_allowed || estop_zero_) t = 0.0;
     if (!std::isfinite(t)) {
-      t = 0.0;
+      // Nothing finite to send: down from what the motor last got, at the fault ramp's
+      // rate (a jump to 0 would be a torque step; the law's ramp takes over next tick).
+      const double step = torque_field_max_Nm_ / law_.params()[ParamId::kSafetyFaultRamp] * dt;
+      t = tau_sent_[i] - std::clamp(tau_sent_[i], -step, step);
       Raise(Fault::kNonFiniteOutput);
     }
   }
@@ -837,6 +848,7 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
     }
   }
 
+  tau_sent_ = tau;
   // 7. Write the motors (only those in motor mode; never during deactivation).
   for (std::size_t i = 0; i < bus_.size(); ++i) {
     if (bus_.state(i) != device::LifecycleState::kActive) continue;

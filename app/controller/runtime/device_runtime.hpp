@@ -11,7 +11,8 @@
 //   4. apply what came in between ticks: e-stop (never queued), one pending command
 //      (parameters, LoA, start/stop, clear, participant, calibration), a cross-fade step
 //   5. Controller::Tick
-//   6. replace non-finite torques with 0 (and latch kNonFiniteOutput)
+//   6. replace a non-finite torque by the last one moved toward 0 at the fault ramp's
+//      rate (and latch kNonFiniteOutput)
 //   7. write the motors: torque * mounting sign, only while the motors are active
 //   8. telemetry -> lock-free SPSC queue; recorded inputs -> their SPSC queue; status ->
 //      a triple buffer. Nothing here locks, allocates or blocks.
@@ -308,6 +309,11 @@ class DeviceRuntime {
   // the loop sends through (EstopFrameProbe, --estop-log), which so knows that the frames
   // sent after a change are the e-stop tick's.
   std::uint32_t estops_taken() const noexcept { return estops_taken_; }
+  // Fault injection, wait-free: the law's torque at the next tick is taken as NaN. The
+  // law cannot produce one itself (float32 samples, double arithmetic, infinities
+  // clamped to its limit), so this is how step 6's guard and fault 36's reaction are
+  // checked on the frames sent (tests, and `inject nan_torque` with --commands).
+  void InjectNonFiniteOutput() noexcept;
   // Lost console (true): hold the level, freeze any ramp in progress; false: resume.
   void FreezeRamp(bool frozen) noexcept;
   // SIGINT/SIGTERM: ramp to zero, exit motor mode, then finished().
@@ -415,10 +421,13 @@ class DeviceRuntime {
   bool can_passive_ = false;
   std::uint64_t can_passive_since_us_ = 0;
   std::uint32_t estops_taken_ = 0;
+  std::uint32_t nan_taken_ = 0;
+  std::array<double, 2> tau_sent_{};  // last tick's torque (law frame), for the finite guard
   controller::ControllerOutput last_out_{};
 
   // Cross-thread.
   std::atomic<std::uint32_t> estops_{0};
+  std::atomic<std::uint32_t> nan_injections_{0};
   std::atomic<bool> frozen_{false};
   std::atomic<bool> shutdown_{false};
   std::mutex api_mu_;  // serialises API callers; the loop never takes it

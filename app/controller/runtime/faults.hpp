@@ -60,7 +60,7 @@ inline constexpr FaultInfo kFaultTable[] = {
      Reaction::kRampHold, "the IMU delivers valid samples"},
     {Fault::kImuStaleTorso, "no valid torso sample for safety.stale_timeout", Reaction::kRampHold,
      "the IMU delivers valid samples"},
-    {Fault::kNonFiniteOutput, "the law produced a non-finite torque (sent as 0)",
+    {Fault::kNonFiniteOutput, "the law produced a non-finite torque (the last one, ramping, sent)",
      Reaction::kRampHold, "always"},
     {Fault::kEstop, "EStop() (console, link) or the estop input", Reaction::kRampHold, "always"},
     {Fault::kTickOverrun, "a tick started more than 20 ms late (the motors held a command)",

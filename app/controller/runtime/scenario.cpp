@@ -135,12 +135,18 @@ std::string_view ToString(FaultKind k) {
       return "can_down";
     case FaultKind::kCanPassive:
       return "can_passive";
+    case FaultKind::kCanBusOff:
+      return "can_bus_off";
+    case FaultKind::kCanReplyCorrupt:
+      return "can_reply_corrupt";
+    case FaultKind::kCanStranger:
+      return "can_stranger";
   }
   return "unknown";
 }
 
 bool ParseFaultKind(std::string_view name, FaultKind* out) {
-  for (int i = 0; i <= static_cast<int>(FaultKind::kCanPassive); ++i) {
+  for (int i = 0; i <= static_cast<int>(FaultKind::kCanStranger); ++i) {
     const auto k = static_cast<FaultKind>(i);
     if (ToString(k) == name) {
       *out = k;
@@ -159,10 +165,13 @@ ScheduledFault ParseFaultSpec(double at_s, const std::vector<std::string>& w) {
     throw std::runtime_error(where +
                              ": unknown kind (imu_dropout, imu_corrupt, imu_lost, "
                              "imu_filter_invalid, imu_stuck, can_reply_loss, motor_overtemp, "
-                             "motor_error, can_down, can_passive)");
+                             "motor_error, can_down, can_passive, can_bus_off, "
+                             "can_reply_corrupt, can_stranger)");
   std::size_t i = 1;
   const bool imu = f.kind <= FaultKind::kImuStuck;
-  if (f.kind != FaultKind::kCanDown && f.kind != FaultKind::kCanPassive) {
+  const bool bus_wide = f.kind == FaultKind::kCanDown || f.kind == FaultKind::kCanPassive ||
+                        f.kind == FaultKind::kCanBusOff || f.kind == FaultKind::kCanStranger;
+  if (!bus_wide) {
     if (w.size() < 2) throw std::runtime_error(where + ": needs a target");
     const std::string& t = w[1];
     if (t == "left") {
@@ -182,10 +191,25 @@ ScheduledFault ParseFaultSpec(double at_s, const std::vector<std::string>& w) {
     if (!(f.duration_s > 0.0)) throw std::runtime_error(where + ": duration must be > 0");
     ++i;
   }
+  if (f.kind == FaultKind::kImuCorrupt) f.code = 1;
+  if (f.kind == FaultKind::kCanStranger) f.code = 3;
   if (f.kind == FaultKind::kMotorError && i < w.size()) {
     const double c = Number(w[i], where, "error code");
     if (!(c >= 1 && c <= 255 && c == std::floor(c)))
       throw std::runtime_error(where + ": error code must be 1..255");
+    f.code = static_cast<int>(c);
+    ++i;
+  } else if ((f.kind == FaultKind::kImuCorrupt || f.kind == FaultKind::kCanReplyCorrupt) &&
+             i < w.size()) {
+    const double c = Number(w[i], where, "one in N");
+    if (!(c >= 1 && c <= 1000 && c == std::floor(c)))
+      throw std::runtime_error(where + ": one in N must be a whole number in 1..1000");
+    f.code = static_cast<int>(c);
+    ++i;
+  } else if (f.kind == FaultKind::kCanStranger && i < w.size()) {
+    const double c = Number(w[i], where, "motor ID");
+    if (!(c >= 0 && c <= 255 && c == std::floor(c)))
+      throw std::runtime_error(where + ": motor ID must be 0..255");
     f.code = static_cast<int>(c);
     ++i;
   }

@@ -35,7 +35,8 @@ namespace exotune::runtime {
 
 enum class FaultKind : std::uint8_t {
   kImuDropout,        // target IMU: no packets (left|right|torso)
-  kImuCorrupt,        // target IMU: every packet's checksum broken
+  kImuCorrupt,        // target IMU: the packets of every `code`-th sample (default 1: all)
+                      // with a broken checksum
   kImuLost,           // target IMU: the serial port disappears (kClosed)
   kImuFilterInvalid,  // target IMU: filter state 1 (init), Euler valid flag 0
   kImuStuck,          // target IMU: repeats its last reading (time stamps advance)
@@ -44,6 +45,11 @@ enum class FaultKind : std::uint8_t {
   kMotorError,        // target motor: error byte `code` (default 2, over-current)
   kCanDown,           // the CAN interface goes down
   kCanPassive,        // the CAN controller reports error-passive (error frames), then active
+  kCanBusOff,         // the CAN controller goes bus-off (error frame CAN_ERR_BUSOFF, sends
+                      // fail with kBusOff), then restarts (CAN_ERR_RESTARTED), as with
+                      // the kernel's restart-ms
+  kCanReplyCorrupt,   // target motor: every `code`-th reply (default 2) has 4 data bytes
+  kCanStranger,       // a node with motor ID `code` (default 3) replies on the bus every tick
 };
 std::string_view ToString(FaultKind k);
 // nullopt-like: false if the name is unknown.
@@ -54,7 +60,9 @@ struct ScheduledFault {
   FaultKind kind = FaultKind::kImuDropout;
   int target = 0;            // IMU 0 left, 1 right, 2 torso; motor 0 left, 1 right
   double duration_s = 1e30;  // how long it lasts (default: to the end)
-  int code = 2;              // kMotorError: the error byte
+  // kMotorError: the error byte (default 2); kImuCorrupt, kCanReplyCorrupt: one sample
+  // or reply in `code` is corrupt (defaults 1, 2); kCanStranger: its motor ID (3).
+  int code = 2;
 };
 // Parses "KIND [TARGET] [DURATION] [CODE]" (the part after "at T"); throws on errors.
 ScheduledFault ParseFaultSpec(double at_s, const std::vector<std::string>& words);

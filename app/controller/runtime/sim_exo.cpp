@@ -18,7 +18,10 @@ double Transient(double since_s, double amplitude) {
 
 SimExoskeleton::SimExoskeleton(Scenario scenario, const device::ak80::FirmwareProfile& profile,
                                const SimExoConfig& config)
-    : scenario_(std::move(scenario)), cfg_(config), rng_(scenario_.seed() * 7919 + 17) {
+    : scenario_(std::move(scenario)),
+      cfg_(config),
+      profile_(&profile),
+      rng_(scenario_.seed() * 7919 + 17) {
   host_ = bus_.Connect();
   for (std::size_t i = 0; i < 2; ++i) {
     device::sim::SimAk80Config mc;
@@ -56,6 +59,17 @@ void SimExoskeleton::Inject(const ScheduledFault& f) {
   injected_.push_back(f);
 }
 
+void SimExoskeleton::SendControllerError(std::uint32_t id, std::uint8_t data1) {
+  // Connected at the first use: an endpoint queues every frame on the bus (bounded).
+  if (!controller_) controller_ = bus_.Connect();
+  device::CanFrame e;
+  e.error = true;
+  e.id = id;
+  e.dlc = 8;
+  e.data[1] = data1;
+  controller_->Send(e, device::Deadline::Now());
+}
+
 void SimExoskeleton::SetFault(const ScheduledFault& f, bool on) {
   const auto t = std::size_t(f.target);
   const int d = on ? 1 : -1;
@@ -65,6 +79,7 @@ void SimExoskeleton::SetFault(const ScheduledFault& f, bool on) {
       break;
     case FaultKind::kImuCorrupt:
       imu_corrupt_[t] += d;
+      if (on) imu_corrupt_every_[t] = std::max(1, f.code);
       break;
     case FaultKind::kImuStuck:
       imu_stuck_[t] += d;
@@ -101,18 +116,30 @@ void SimExoskeleton::SetFault(const ScheduledFault& f, bool on) {
       // What the kernel sends on a state change (linux/can/error.h): CAN_ERR_CRTL with
       // CAN_ERR_CRTL_TX_PASSIVE going down, CAN_ERR_CRTL_ACTIVE coming back.
       can_passive_ += d;
-      // Connected at the first use: an endpoint queues every frame on the bus (bounded).
-      if (!controller_) controller_ = bus_.Connect();
-      if ((on && can_passive_ == 1) || (!on && can_passive_ == 0)) {
-        device::CanFrame e;
-        e.error = true;
-        e.id = 0x004;  // CAN_ERR_CRTL
-        e.dlc = 8;
-        e.data[1] = on ? 0x20 : 0x40;  // TX_PASSIVE : CRTL_ACTIVE
-        controller_->Send(e, device::Deadline::Now());
-      }
+      if ((on && can_passive_ == 1) || (!on && can_passive_ == 0))
+        SendControllerError(0x004, on ? 0x20 : 0x40);  // CAN_ERR_CRTL: TX_PASSIVE, ACTIVE
       break;
     }
+    case FaultKind::kCanBusOff:
+      // The kernel reports CAN_ERR_BUSOFF and then takes no part on the bus; a restart
+      // (restart-ms, or ip link down/up) is reported as CAN_ERR_RESTARTED.
+      can_bus_off_ += d;
+      if (on && can_bus_off_ == 1) {
+        SendControllerError(0x040, 0);  // CAN_ERR_BUSOFF
+        bus_.SetBusOff(true);
+      } else if (!on && can_bus_off_ == 0) {
+        bus_.SetBusOff(false);
+        SendControllerError(0x100, 0);  // CAN_ERR_RESTARTED
+      }
+      break;
+    case FaultKind::kCanReplyCorrupt:
+      motors_[t]->corrupt_every = on ? std::max(1, f.code) : 0;
+      break;
+    case FaultKind::kCanStranger:
+      stranger_on_ += d;
+      if (on) stranger_id_ = f.code;
+      if (!stranger_) stranger_ = bus_.Connect();
+      break;
   }
 }
 
@@ -191,7 +218,8 @@ void SimExoskeleton::StreamImus(double t_s) {
         tr = ImuAt(i, ts, b);
         last_truth_[s] = tr;
       }
-      ports_[s]->Stream(tr, imu_corrupt_[s] > 0);
+      ports_[s]->Stream(tr, imu_corrupt_[s] > 0 &&
+                                (next_sample_ - 1) % std::uint64_t(imu_corrupt_every_[s]) == 0);
     }
   }
 }
@@ -212,6 +240,15 @@ void SimExoskeleton::Advance(std::uint64_t now_us) {
     m.prescribed_position_rad = cfg_.motor_sign[i] * b.hip_rad[i];
     m.prescribed_velocity_rad_s = cfg_.motor_sign[i] * b.hip_vel_rad_s[i];
     m.Step(dt > 0.0 ? dt : 1e-6);
+  }
+  if (stranger_on_ > 0) {
+    // Another node answering as motor stranger_id_: a well-formed reply, once a tick.
+    device::ak80::MitReply r;
+    r.motor_id = static_cast<std::uint8_t>(stranger_id_);
+    r.temperature_C = 30.0;
+    r.error_code = 0;
+    if (const auto f = device::ak80::EncodeReply(*profile_, r, 0x000, 8))
+      stranger_->Send(*f, device::Deadline::Now());
   }
   StreamImus(t_s_);
   SimTruth tr;

@@ -107,6 +107,7 @@ class SimExoskeleton final : public SimHook {
   void StreamImus(double t_s);
   void ApplyFaults(double t_s);
   void SetFault(const ScheduledFault& f, bool on);
+  void SendControllerError(std::uint32_t id, std::uint8_t data1);
   device::sim::ImuTruth ImuAt(int i, double t_s, const BodyState& b);
   double Gauss();
 
@@ -115,7 +116,9 @@ class SimExoskeleton final : public SimHook {
   device::sim::VirtualCanBus bus_;
   device::sim::VirtualCanBus::Endpoint* host_;
   device::sim::VirtualCanBus::Endpoint* controller_ = nullptr;  // sends the error frames
-  int can_passive_ = 0;
+  device::sim::VirtualCanBus::Endpoint* stranger_ = nullptr;    // kCanStranger's node
+  const device::ak80::FirmwareProfile* profile_;
+  int can_passive_ = 0, can_bus_off_ = 0, stranger_on_ = 0, stranger_id_ = 3;
   std::array<std::unique_ptr<device::sim::SimAk80>, 2> motors_;
   std::array<std::unique_ptr<device::sim::SimImuPort>, 3> ports_;
   bool started_ = false;
@@ -127,6 +130,7 @@ class SimExoskeleton final : public SimHook {
   std::vector<Active> active_;
   std::uint32_t active_mask_ = 0;
   std::array<int, 3> imu_dropout_{}, imu_corrupt_{}, imu_stuck_{};
+  std::array<int, 3> imu_corrupt_every_ = {1, 1, 1};
   std::array<device::sim::ImuTruth, 3> last_truth_{};
   std::mutex inject_mu_;
   std::vector<ScheduledFault> injected_;

@@ -31,7 +31,9 @@ void SimAk80::Reply() {
   r.torque_Nm = torque_Nm_;
   r.temperature_C = temperature_C();
   r.error_code = error_code();
-  if (const auto f = ak80::EncodeReply(profile_, r, cfg_.reply_can_id, cfg_.reply_dlc)) {
+  if (auto f = ak80::EncodeReply(profile_, r, cfg_.reply_can_id, cfg_.reply_dlc)) {
+    ++replies_;
+    if (corrupt_every > 0 && replies_ % std::uint64_t(corrupt_every) == 0) f->dlc = 4;
     bus_->Send(*f, Deadline::Now());
   }
 }

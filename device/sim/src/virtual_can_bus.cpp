@@ -13,6 +13,11 @@ void VirtualCanBus::SetDown(bool down) {
   down_ = down;
 }
 
+void VirtualCanBus::SetBusOff(bool bus_off) {
+  std::lock_guard<std::mutex> l(mu_);
+  bus_off_ = bus_off;
+}
+
 void VirtualCanBus::Endpoint::DropNextSent(int n) {
   std::lock_guard<std::mutex> l(mu_);
   drop_next_ = n;
@@ -34,6 +39,7 @@ Status VirtualCanBus::Endpoint::Send(const CanFrame& f, Deadline) {
   }
   std::lock_guard<std::mutex> l(bus_->mu_);
   if (bus_->down_) return {StatusCode::kInterfaceDown, 0};
+  if (bus_->bus_off_) return {StatusCode::kBusOff, 0};
   for (auto& ep : bus_->endpoints_) {
     if (ep.get() == this) continue;
     {

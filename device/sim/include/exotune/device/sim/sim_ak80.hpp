@@ -41,8 +41,11 @@ class SimAk80 {
   void Step(double dt_s);
 
   // Scripted behaviour and faults.
-  double external_torque_Nm = 0.0;           // e.g. the wearer's hip moment
-  bool mute = false;                         // replies are lost
+  double external_torque_Nm = 0.0;  // e.g. the wearer's hip moment
+  bool mute = false;                // replies are lost
+  // Every corrupt_every-th reply goes out with 4 data bytes, a length no firmware profile
+  // accepts, so the host cannot read it (0: none). The others stay valid.
+  int corrupt_every = 0;
   std::optional<std::uint8_t> forced_error;  // error byte to report regardless
   // Reported temperature regardless of the thermal model (the over-temperature flag
   // follows it, with the model's threshold and hysteresis).
@@ -79,6 +82,7 @@ class SimAk80 {
   double quiet_s_ = 0.0;
   bool over_temp_ = false;
   std::uint64_t commands_ = 0;
+  std::uint64_t replies_ = 0;
 };
 
 }  // namespace exotune::device::sim

@@ -40,6 +40,10 @@ class VirtualCanBus {
   Endpoint* Connect();
   // While down, Send fails with kInterfaceDown (a CAN interface that is down).
   void SetDown(bool down);
+  // While bus-off, Send fails with kBusOff on every endpoint (the host's controller
+  // takes no part on the bus until it restarts). The error frames that report bus-off
+  // and the restart are the simulator's to send (SimExoskeleton, from its controller).
+  void SetBusOff(bool bus_off);
 
   static constexpr std::size_t kQueueLimit = 256;  // per endpoint, like a socket buffer
 
@@ -47,6 +51,7 @@ class VirtualCanBus {
   std::mutex mu_;
   std::vector<std::unique_ptr<Endpoint>> endpoints_;
   bool down_ = false;
+  bool bus_off_ = false;
 };
 
 }  // namespace exotune::device::sim
