@@ -16,4 +16,4 @@ TMP="$(mktemp -d)"
 trap 'rm -rf "$TMP"' EXIT
 "$EXE" fit --json --out "$TMP/fit.json" "$@" >"$TMP/summary.json"
 jq -r '"design.fit_s \(.wall_s)"' "$TMP/summary.json"
-jq -r '.activities[] | "design.sim_power.\(.name) \(.sim_power)"' "$TMP/summary.json"
+jq -r '.activities[] | select(.sim_power != null) | "design.sim_power.\(.name) \(.sim_power)"' "$TMP/summary.json"

@@ -54,14 +54,22 @@ void PrintTableI(const std::vector<ctl::ActivityResult>& results, bool with_pape
   };
   const Section sections[] = {
       {"Hip-intensive activities",
-       [](const ctl::ActivityResult& r) { return r.kind == ctl::ActivityKind::kGait; }},
+       [](const ctl::ActivityResult& r) {
+         return !r.synthetic && r.kind == ctl::ActivityKind::kGait;
+       }},
       {"Descent (extension attenuated by design)",
-       [](const ctl::ActivityResult& r) { return r.kind == ctl::ActivityKind::kDescent; }},
+       [](const ctl::ActivityResult& r) {
+         return !r.synthetic && r.kind == ctl::ActivityKind::kDescent;
+       }},
       {"Sit-to-stand / stand-to-sit (SIM against an estimated moment)",
        [](const ctl::ActivityResult& r) {
-         return r.kind == ctl::ActivityKind::kSitToStand ||
-                r.kind == ctl::ActivityKind::kStandToSit;
+         return !r.synthetic && (r.kind == ctl::ActivityKind::kSitToStand ||
+                                 r.kind == ctl::ActivityKind::kStandToSit);
        }},
+      // Synthetic data is not a reference: no SIM is reported against it, only what the
+      // law does on it.
+      {"Synthetic (not measured: no SIM against it)",
+       [](const ctl::ActivityResult& r) { return r.synthetic; }},
   };
   for (const auto& sec : sections) {
     bool any = false;
@@ -74,18 +82,24 @@ void PrintTableI(const std::vector<ctl::ActivityResult>& results, bool with_pape
     for (const auto& r : results) {
       if (!sec.in(r)) continue;
       std::string name = Short(r.name) + (r.synthetic ? " (synthetic)" : "");
+      const double sim_power = r.synthetic ? std::nan("") : r.sim_power;
+      const double sim_torque = r.synthetic ? std::nan("") : r.sim_torque;
       std::printf(
-          "%-22s %9s %10s %s%12s %12s %10s %9s %8s\n", name.c_str(), Num(r.sim_power, 3).c_str(),
-          Num(r.sim_torque, 3).c_str(),
-          with_paper ? ("  " +
-                        std::string(
-                            13 - std::min<std::size_t>(13, PaperSimPowerText(r.name).size()), ' ') +
-                        PaperSimPowerText(r.name))
-                           .c_str()
-                     : "",
+          "%-22s %9s %10s %s%12s %12s %10s %9s %8s\n", name.c_str(), Num(sim_power, 3).c_str(),
+          Num(sim_torque, 3).c_str(),
+          with_paper
+              ? ("  " +
+                 std::string(
+                     13 - std::min<std::size_t>(
+                              13, PaperSimPowerText(r.synthetic ? std::string() : r.name).size()),
+                     ' ') +
+                 PaperSimPowerText(r.synthetic ? std::string() : r.name))
+                    .c_str()
+              : "",
           Num(r.exo_positive_work_J_per_kg, 3).c_str(),
-          Num(r.bio_positive_work_reduction_pct, 1).c_str(), Num(r.peak_extension_Nm, 1).c_str(),
-          Num(r.hs_detection_rate, 2).c_str(), Num(r.hs_timing_error_ms, 1).c_str());
+          Num(r.synthetic ? std::nan("") : r.bio_positive_work_reduction_pct, 1).c_str(),
+          Num(r.peak_extension_Nm, 1).c_str(), Num(r.hs_detection_rate, 2).c_str(),
+          Num(r.hs_timing_error_ms, 1).c_str());
     }
   }
 }
@@ -98,22 +112,23 @@ nlohmann::json ResultsJson(const std::vector<ctl::ActivityResult>& results) {
   nlohmann::json j;
   j["activities"] = nlohmann::json::array();
   for (const auto& r : results) {
-    j["activities"].push_back(
-        {{"name", r.name},
-         {"kind", std::string(ctl::ToString(r.kind))},
-         {"synthetic", r.synthetic},
-         {"sim_power", num(r.sim_power)},
-         {"sim_torque", num(r.sim_torque)},
-         {"exo_positive_work_J_per_kg", num(r.exo_positive_work_J_per_kg)},
-         {"exo_negative_work_J_per_kg", num(r.exo_negative_work_J_per_kg)},
-         {"bio_positive_work_reduction_pct", num(r.bio_positive_work_reduction_pct)},
-         {"peak_extension_Nm", num(r.peak_extension_Nm)},
-         {"peak_flexion_Nm", num(r.peak_flexion_Nm)},
-         {"hs_detection_rate", num(r.hs_detection_rate)},
-         {"hs_timing_error_ms", num(r.hs_timing_error_ms)},
-         {"hs_true", r.hs_true},
-         {"hs_detected", r.hs_detected},
-         {"hs_false", r.hs_false}});
+    j["activities"].push_back({{"name", r.name},
+                               {"kind", std::string(ctl::ToString(r.kind))},
+                               {"synthetic", r.synthetic},
+                               // null for synthetic data: it is no reference to be similar to.
+                               {"sim_power", r.synthetic ? nullptr : num(r.sim_power)},
+                               {"sim_torque", r.synthetic ? nullptr : num(r.sim_torque)},
+                               {"bio_positive_work_reduction_pct",
+                                r.synthetic ? nullptr : num(r.bio_positive_work_reduction_pct)},
+                               {"exo_positive_work_J_per_kg", num(r.exo_positive_work_J_per_kg)},
+                               {"exo_negative_work_J_per_kg", num(r.exo_negative_work_J_per_kg)},
+                               {"peak_extension_Nm", num(r.peak_extension_Nm)},
+                               {"peak_flexion_Nm", num(r.peak_flexion_Nm)},
+                               {"hs_detection_rate", num(r.hs_detection_rate)},
+                               {"hs_timing_error_ms", num(r.hs_timing_error_ms)},
+                               {"hs_true", r.hs_true},
+                               {"hs_detected", r.hs_detected},
+                               {"hs_false", r.hs_false}});
   }
   return j;
 }

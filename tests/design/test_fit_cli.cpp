@@ -258,3 +258,62 @@ TEST_F(FitCli, CrossvalReportsTheLeftOutActivity) {
   EXPECT_EQ(j["folds"][0]["left_out"], "bovi2011_adult_walk_natural");
   EXPECT_GT(j["folds"][0]["sim_power"].get<double>(), 0.5);
 }
+
+namespace {
+
+// Synthetic data (by name or by a `synthetic` column) is never a reference: the table
+// lists it apart with no SIM, the JSON gives it null SIMs, and a fit leaves it out.
+TEST_F(FitCli, SyntheticActivitiesGetNoSimInTablesOrJson) {
+  WriteWalkCopy("walk_measured.csv", [](int, const std::string& l) { return l; });
+  WriteWalkCopy("synthetic_ramp_5deg.csv", [](int, const std::string& l) { return l; });
+  WriteWalkCopy("ramp_by_column.csv",
+                [](int row, const std::string& l) { return l + (row == 0 ? ",synthetic" : ",1"); });
+  const auto json = Exec("evaluate --data " + Data() + " --json");
+  ASSERT_EQ(json.status, 0) << json.err;
+  const auto j = nlohmann::json::parse(json.out);
+  int synthetic = 0;
+  for (const auto& a : j["activities"]) {
+    const bool is_synthetic = a["name"] != "walk_measured";
+    EXPECT_EQ(a["synthetic"].get<bool>(), is_synthetic) << a["name"];
+    if (is_synthetic) {
+      ++synthetic;
+      EXPECT_TRUE(a["sim_power"].is_null()) << a["name"];
+      EXPECT_TRUE(a["sim_torque"].is_null()) << a["name"];
+      EXPECT_TRUE(a["bio_positive_work_reduction_pct"].is_null()) << a["name"];
+      EXPECT_TRUE(a["exo_positive_work_J_per_kg"].is_number()) << a["name"];
+    } else {
+      EXPECT_GT(a["sim_power"].get<double>(), 0.5);
+    }
+  }
+  EXPECT_EQ(synthetic, 2);
+  // The table: the measured walk under "Hip-intensive", the two synthetic ones under
+  // their own heading, each with "-" for both SIMs.
+  const auto table = Exec("evaluate --data " + Data());
+  ASSERT_EQ(table.status, 0) << table.err;
+  const auto hip = table.out.find("Hip-intensive activities");
+  const auto syn = table.out.find("Synthetic (not measured");
+  ASSERT_NE(hip, std::string::npos) << table.out;
+  ASSERT_NE(syn, std::string::npos) << table.out;
+  EXPECT_LT(table.out.find("walk_measured"), syn);
+  for (const char* name : {"synthetic_ramp_5deg (synthetic)", "ramp_by_column (synthetic)"}) {
+    const auto at = table.out.find(name);
+    ASSERT_NE(at, std::string::npos) << name << "\n" << table.out;
+    EXPECT_GT(at, syn) << name;
+    std::istringstream row(table.out.substr(at + std::string(name).size()));
+    std::string sim_power, sim_torque;
+    row >> sim_power >> sim_torque;
+    EXPECT_EQ(sim_power, "-") << name;
+    EXPECT_EQ(sim_torque, "-") << name;
+  }
+}
+
+TEST_F(FitCli, ASyntheticColumnThatIsNotZeroOrOneEverywhereIsRefused) {
+  WriteWalkCopy("mixed.csv", [](int row, const std::string& l) {
+    return l + (row == 0 ? ",synthetic" : (row == 7 ? ",0" : ",1"));
+  });
+  const auto r = Exec("evaluate --data " + Data());
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.err.find("row 8, column 'synthetic'"), std::string::npos) << r.err;
+}
+
+}  // namespace

@@ -114,7 +114,19 @@ ctl::NormativeActivity ReadNormativeCsv(const std::string& path) {
   a.source = path;
   a.name = fs::path(path).stem().string();
   a.kind = KindFromName(a.name);
+  // Synthetic (synthesised from published descriptions, not measured): by its name, or
+  // by a `synthetic` column of 1 in every row, so the label travels with the content.
   a.synthetic = a.name.find("synthetic") != std::string::npos;
+  if (t.Has("synthetic")) {
+    const auto& flag = t.cols.at("synthetic");
+    for (std::size_t i = 0; i < flag.size(); ++i) {
+      if (!(flag[i] == 0.0 || flag[i] == 1.0) || flag[i] != flag.front()) {
+        throw std::runtime_error(where + " row " + std::to_string(i + 2) +
+                                 ", column 'synthetic': must be 0 or 1, the same in every row");
+      }
+    }
+    a.synthetic = a.synthetic || flag.front() == 1.0;
+  }
   const char* time_col = t.Has("stride_time_s") ? "stride_time_s" : "cycle_time_s";
   const auto& time = require(time_col);
   a.cycle_time_s = time.front();

@@ -17,7 +17,8 @@ namespace exotune::io {
 
 // Kind from the file name: *stair_descent*, *ramp_descent* -> descent;
 // *sit_to_stand* -> sit-to-stand; *stand_to_sit* -> stand-to-sit; else gait.
-// A file whose name contains "synthetic" is marked synthetic.
+// A file whose name contains "synthetic", or that has a `synthetic` column of 1 (the
+// same in every row), is marked synthetic: never fitted, never given a SIM.
 controller::NormativeActivity ReadNormativeCsv(const std::string& path);
 
 // Every *.csv in dir (and its subfolders) whose header has a `phase` column, sorted by name.
