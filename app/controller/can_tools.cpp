@@ -1,12 +1,14 @@
 // can-encode and can-decode: the AK80-9 MIT codec on the command line (issue 4).
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "cli_util.hpp"
 #include "exotune/device/ak80_codec.hpp"
 #include "exotune/device/can_text.hpp"
+#include "firmware_profile_file.hpp"
 #include "tools.hpp"
 
 namespace exotune::controller_cli {
@@ -21,14 +23,34 @@ std::string ProfileList() {
   return s;
 }
 
-// nullptr (and a message) for an unknown profile name.
-const ak80::FirmwareProfile* LookUpProfile(const std::string& name, const char* tool) {
+// nullptr (and a message) for an unknown profile name or a bad profile file; a file's
+// profile is kept in *loaded.
+const ak80::FirmwareProfile* LookUpProfile(const std::string& name, const std::string& file,
+                                           const char* tool,
+                                           std::unique_ptr<LoadedProfile>* loaded) {
+  if (!file.empty()) {
+    std::string why;
+    *loaded = LoadFirmwareProfile(file, &why);
+    if (!*loaded) {
+      std::fprintf(stderr, "%s: --firmware-profile %s\n", tool, why.c_str());
+      return nullptr;
+    }
+    return &(*loaded)->profile;
+  }
   const ak80::FirmwareProfile* p = ak80::FindProfile(name);
   if (!p) {
     std::fprintf(stderr, "%s: unknown firmware profile '%s' (known: %s)\n", tool, name.c_str(),
                  ProfileList().c_str());
   }
   return p;
+}
+
+// --profile NAME and --firmware-profile FILE, which exclude each other.
+void AddProfileOptions(CLI::App& app, std::string* name, std::string* file) {
+  auto* by_name = app.add_option("--profile", *name, "firmware profile (" + ProfileList() + ")");
+  app.add_option("--firmware-profile", *file,
+                 "firmware profile from a JSON file (device/README.md)")
+      ->excludes(by_name);
 }
 
 bool InRange(double x, ak80::Range r) { return x >= r.min && x <= r.max; }
@@ -39,6 +61,7 @@ int RunCanEncode(int argc, char** argv) {
   CLI::App app{"Pack one AK80-9 MIT-mode command; print it as cansend's IDHEX#DATAHEX.",
                "can-encode"};
   std::string id_s, p_s, v_s, kp_s, kd_s, t_s, profile_name{ak80::DefaultProfile().name};
+  std::string profile_file;
   bool clamp = false;
   app.add_option("--id", id_s, "motor CAN ID, 1..255 (decimal or 0x..)")->required();
   app.add_option("--p", p_s, "position [rad]")->required();
@@ -46,11 +69,13 @@ int RunCanEncode(int argc, char** argv) {
   app.add_option("--kp", kp_s, "stiffness [N*m/rad]")->required();
   app.add_option("--kd", kd_s, "damping [N*m*s/rad]")->required();
   app.add_option("--t", t_s, "feed-forward torque [N*m]")->required();
-  app.add_option("--profile", profile_name, "firmware profile (" + ProfileList() + ")");
+  AddProfileOptions(app, &profile_name, &profile_file);
   app.add_flag("--clamp", clamp, "clamp out-of-range values to the profile (default: refuse them)");
   if (const int rc = ParseOrExit(app, argc, argv); rc >= 0) return rc;
 
-  const ak80::FirmwareProfile* profile = LookUpProfile(profile_name, "can-encode");
+  std::unique_ptr<LoadedProfile> loaded;
+  const ak80::FirmwareProfile* profile =
+      LookUpProfile(profile_name, profile_file, "can-encode", &loaded);
   if (!profile) return 2;
   std::string why;
   long id = 0;
@@ -164,8 +189,13 @@ Decoded DecodeLine(const std::string& line, bool as_reply, const ak80::FirmwareP
   ak80::MitCommand c;
   const ak80::DecodeError e = ak80::DecodeCommand(profile, f, &motor_id, &c);
   if (e != ak80::DecodeError::kNone) {
-    d.json = Rejected(std::string(ak80::ToString(e)));
-    d.text = id + " rejected: " + std::string(ak80::ToString(e));
+    // A command's length is fixed by the MIT frame, not by the profile.
+    const std::string why =
+        e == ak80::DecodeError::kBadLength
+            ? "data length " + std::to_string(f.dlc) + ": an MIT command has 8 bytes"
+            : std::string(ak80::ToString(e));
+    d.json = Rejected(why);
+    d.text = id + " rejected: " + why;
     return d;
   }
   d.json = {{"can_id", f.id},
@@ -188,15 +218,17 @@ Decoded DecodeLine(const std::string& line, bool as_reply, const ak80::FirmwareP
 
 int RunCanDecode(int argc, char** argv) {
   CLI::App app{"Decode candump lines from stdin as AK80-9 MIT replies or commands.", "can-decode"};
-  std::string as, profile_name{ak80::DefaultProfile().name};
+  std::string as, profile_name{ak80::DefaultProfile().name}, profile_file;
   bool json = false;
   app.add_option("--as", as, "how to read the frames: reply or command")
       ->required()
       ->check(CLI::IsMember({"reply", "command"}));
-  app.add_option("--profile", profile_name, "firmware profile (" + ProfileList() + ")");
+  AddProfileOptions(app, &profile_name, &profile_file);
   app.add_flag("--json", json, "one JSON object per line");
   if (const int rc = ParseOrExit(app, argc, argv); rc >= 0) return rc;
-  const ak80::FirmwareProfile* profile = LookUpProfile(profile_name, "can-decode");
+  std::unique_ptr<LoadedProfile> loaded;
+  const ak80::FirmwareProfile* profile =
+      LookUpProfile(profile_name, profile_file, "can-decode", &loaded);
   if (!profile) return 2;
 
   bool all_ok = true;

@@ -2,6 +2,8 @@
 // their command lines and output formats: other tools rely on them).
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -150,6 +152,163 @@ TEST(CanDecodeTool, BadUsageExitsTwo) {
   EXPECT_EQ(Tool({"can-decode", "--as", "both"}).status, 2);
   EXPECT_EQ(Tool({"can-decode", "--as", "reply", "--profile", "x"}).status, 2);
   EXPECT_EQ(Tool({"no-such-tool"}).status, 2);
+}
+
+TEST(CanDecodeTool, ShortCommandSaysACommandHasEightBytes) {
+  const RunResult r = Tool({"can-decode", "--as", "command", "--json"}, "001#0102\n");
+  EXPECT_EQ(r.status, 2);
+  const auto lines = JsonLines(r.out);
+  ASSERT_EQ(lines.size(), 1u);
+  EXPECT_EQ(lines[0]["rejected"], "data length 2: an MIT command has 8 bytes");
+}
+
+// --firmware-profile FILE (device/README.md "Firmware profile files").
+const json kBenchProfile = {{"name", "ak80-9-bench"},
+                            {"doc", "test"},
+                            {"position_rad", {-12.5, 12.5}},
+                            {"velocity_rad_s", {-30.0, 30.0}},
+                            {"torque_Nm", {-18.0, 18.0}},
+                            {"kp", {0.0, 500.0}},
+                            {"kd", {0.0, 5.0}},
+                            {"scaling", "katz"},
+                            {"temperature_offset_C", -40},
+                            {"reply_lengths", {8}},
+                            {"reply_id", 0},
+                            {"error_codes", "man1015"}};
+
+std::string WriteProfile(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + "/" + name + ".json";
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(FirmwareProfileFile, ACopyOfABuiltInProfileEncodesTheSameBytes) {
+  json j = kBenchProfile;
+  j["velocity_rad_s"] = {-25.64, 25.64};  // ak80-9-dfki-v2
+  j["temperature_offset_C"] = 0;
+  j["reply_lengths"] = {6, 8};
+  j["reply_id"] = "any";
+  j["error_codes"] = "man108";
+  const std::string path = WriteProfile("dfki-v2", j.dump());
+  std::vector<std::string> a = {"can-encode", "--id", "2",    "--p", "0.5", "--v", "-7",
+                                "--kp",       "12",   "--kd", "0.8", "--t", "3.3"};
+  std::vector<std::string> by_name = a, by_file = a;
+  by_name.insert(by_name.end(), {"--profile", "ak80-9-dfki-v2"});
+  by_file.insert(by_file.end(), {"--firmware-profile", path});
+  const RunResult n = Tool(by_name), f = Tool(by_file);
+  EXPECT_EQ(n.status, 0) << n.err;
+  EXPECT_EQ(f.status, 0) << f.err;
+  EXPECT_EQ(f.out, n.out);
+  EXPECT_NE(f.out, Tool(a).out) << "the default profile's velocity range differs";
+}
+
+TEST(FirmwareProfileFile, RoundTripsThroughEncodeAndDecode) {
+  const std::string path = WriteProfile("bench", kBenchProfile.dump());
+  const RunResult e = Tool({"can-encode", "--id", "1", "--p", "1.25", "--v", "27", "--kp", "40",
+                            "--kd", "1.5", "--t", "-6", "--firmware-profile", path});
+  ASSERT_EQ(e.status, 0) << e.err;
+  const RunResult d =
+      Tool({"can-decode", "--as", "command", "--json", "--firmware-profile", path}, e.out);
+  ASSERT_EQ(d.status, 0) << d.err;
+  const auto c = JsonLines(d.out);
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_NEAR(c[0]["position_rad"].get<double>(), 1.25, 25.0 / 65535);
+  EXPECT_NEAR(c[0]["velocity_rad_s"].get<double>(), 27.0, 60.0 / 4095) << "its +-30 rad/s range";
+  EXPECT_NEAR(c[0]["kp"].get<double>(), 40.0, 500.0 / 4095);
+  EXPECT_NEAR(c[0]["kd"].get<double>(), 1.5, 5.0 / 4095);
+  EXPECT_NEAR(c[0]["torque_Nm"].get<double>(), -6.0, 36.0 / 4095);
+  // 40 rad/s is inside the default profile's range but outside this one's.
+  EXPECT_EQ(Tool({"can-encode", "--id", "1", "--p", "0", "--v", "40", "--kp", "0", "--kd", "0",
+                  "--t", "0", "--firmware-profile", path})
+                .status,
+            2);
+  // Replies: the temperature offset, the reply length and the fixed arbitration ID.
+  const RunResult r = Tool({"can-decode", "--as", "reply", "--json", "--firmware-profile", path},
+                           "000#018000FFF8004106\n000#018000FFF800\n001#018000FFF8004106\n");
+  EXPECT_EQ(r.status, 2);
+  const auto lines = JsonLines(r.out);
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_EQ(lines[0]["kind"], "mit_reply");
+  EXPECT_EQ(lines[0]["temperature_C"], 25.0) << "byte 0x41 - 40";
+  EXPECT_NEAR(lines[0]["velocity_rad_s"].get<double>(), 30.0, 1e-9);
+  EXPECT_TRUE(lines[1].contains("rejected")) << "6 bytes: not a length of this profile";
+  EXPECT_TRUE(lines[2].contains("rejected")) << "arbitration ID 1, not 0";
+  const RunResult t =
+      Tool({"can-decode", "--as", "reply", "--firmware-profile", path}, "000#018000FFF8004106\n");
+  EXPECT_NE(t.out.find("MOSFET"), std::string::npos) << "the MAN1015 error list: " << t.out;
+}
+
+struct BadProfile {
+  const char* name;
+  std::string field, error;  // the message must name both
+  std::function<void(json*)> edit;
+};
+
+TEST(FirmwareProfileFile, BadFilesAreClearErrorsNamingTheFieldWithStatusTwo) {
+  const std::vector<BadProfile> cases = {
+      {"unknown", "velocity_range", "unknown field", [](json* j) { (*j)["velocity_range"] = 1; }},
+      {"missing", "reply_id", "missing", [](json* j) { j->erase("reply_id"); }},
+      {"range", "velocity_rad_s", "outside",
+       [](json* j) {
+         (*j)["velocity_rad_s"] = {-50, 5000};
+       }},
+      {"order", "torque_Nm", "not below",
+       [](json* j) {
+         (*j)["torque_Nm"] = {18, -18};
+       }},
+      {"zero", "position_rad", "include zero",
+       [](json* j) {
+         (*j)["position_rad"] = {1, 12.5};
+       }},
+      {"offset", "temperature_offset_C", "not 0",
+       [](json* j) { (*j)["temperature_offset_C"] = 7; }},
+      {"length", "reply_lengths", "[6], [8] or [6, 8]",
+       [](json* j) { (*j)["reply_lengths"] = {7}; }},
+      {"id", "reply_id", "0..2047", [](json* j) { (*j)["reply_id"] = 4096; }},
+      {"type", "kd max", "must be a number",
+       [](json* j) {
+         (*j)["kd"] = {0, "5"};
+       }},
+  };
+  for (const BadProfile& c : cases) {
+    json j = kBenchProfile;
+    c.edit(&j);
+    const std::string path = WriteProfile(std::string("bad-") + c.name, j.dump());
+    for (const char* tool : {"can-encode", "can-decode"}) {
+      std::vector<std::string> a = {tool, "--firmware-profile", path};
+      if (std::string(tool) == "can-encode")
+        a.insert(a.end(),
+                 {"--id", "1", "--p", "0", "--v", "0", "--kp", "0", "--kd", "0", "--t", "0"});
+      else
+        a.insert(a.end(), {"--as", "reply"});
+      const RunResult r = Tool(a);
+      EXPECT_EQ(r.status, 2) << c.name << " " << tool;
+      EXPECT_TRUE(r.out.empty()) << r.out;
+      EXPECT_NE(r.err.find(path + ": " + c.field + ": "), std::string::npos) << r.err;
+      EXPECT_NE(r.err.find(c.error), std::string::npos) << r.err;
+    }
+  }
+  // Non-finite: JSON has no NaN or infinity; what looks like one is refused by field.
+  std::string text = kBenchProfile.dump();
+  const std::string v = "[-30.0,30.0]";
+  ASSERT_NE(text.find(v), std::string::npos) << text;
+  for (const char* lit : {"1e999", "NaN", "Infinity"}) {
+    std::string t = text;
+    t.replace(t.find(v), v.size(), std::string("[-30.0,") + lit + "]");
+    const std::string path = WriteProfile(std::string("nonfinite-") + lit, t);
+    const RunResult r = Tool({"can-decode", "--as", "reply", "--firmware-profile", path});
+    EXPECT_EQ(r.status, 2) << lit;
+    EXPECT_NE(r.err.find(path + ": velocity_rad_s: "), std::string::npos) << r.err;
+  }
+  const RunResult none =
+      Tool({"can-decode", "--as", "reply", "--firmware-profile", "/nonexistent"});
+  EXPECT_EQ(none.status, 2);
+  EXPECT_NE(none.err.find("/nonexistent: cannot be read"), std::string::npos) << none.err;
+  // --profile keeps working as before, and the two exclude each other.
+  EXPECT_EQ(Tool({"can-decode", "--as", "reply", "--profile", "ak80-9-tmcc", "--firmware-profile",
+                  WriteProfile("bench", kBenchProfile.dump())})
+                .status,
+            2);
 }
 
 std::string FromHex(const std::string& hex) {
