@@ -372,9 +372,10 @@ int RunReplay(int argc, char** argv) {
   app.add_flag("--nan-as-fault", a.nan_as_fault,
                "replay a non-finite sensor value as the fault it is on the device (else: error)");
   app.add_option("--rate-tolerance", a.rate_tolerance,
-                 "largest relative deviation of a time step from the typical (median) step")
+                 "largest relative deviation of a time step from the typical (median) step "
+                 "(a daemon log's loop stalls: its dt_s is what the law used)")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(CLI::Range(0.0, 1000.0));
   app.add_flag("--check-recorded", a.check_recorded,
                "fail (exit 1) unless the log's tau_cmd_*_Nm are reproduced bit-for-bit");
   app.add_option("--decimals", a.decimals,

@@ -438,6 +438,19 @@ std::size_t Count(const std::string& text, const std::string& what) {
   return n;
 }
 
+// The replay of a whole daemon log. Its time steps are the loop's, stalls included (a
+// loaded machine, a sanitizer build, a VM losing its CPU): a large --rate-tolerance lets
+// the replay read them, and the law uses the recorded dt_s anyway. No --params, --mass or
+// --loa: the recording has them (the sets in LOG.params.jsonl beside it).
+exotune::test::RunResult ReplayWholeLog(const std::string& dir,
+                                        std::vector<std::string> extra = {}) {
+  std::vector<std::string> args = {
+      kDesign,          "replay",           "--input", dir + "/log.csv",  "--out",
+      dir + "/out.csv", "--rate-tolerance", "1000",    "--check-recorded"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return exotune::test::Run(args);
+}
+
 // Issue 8: a session with everything a console does to the law — a live parameter set
 // applied while assisting (cross-faded), a Stop (its ramp, then the law's Reset), a
 // non-live set applied while ready (at once), Start, an e-stop, its clear, Start again,
@@ -456,115 +469,74 @@ TEST(Daemon, RecordedInputsReplayBitForBitThroughParameterChangesStopsAndClears)
   p["output.torque_cutoff"] = 3.0;  // not live: only while not assisting
   Write(dir + "/cutoff.json", doc.dump(2));
 
-  bool proved = false;
-  for (int attempt = 0; attempt < 3 && !proved; ++attempt) {
-    const int rc = RunWithCommands(
-        dir,
-        {"--sim", "--scenario", dir + "/sc.txt", "--start", "--loa", "0.5", "--duration", "9",
-         "--commands", "--record-inputs", dir + "/log.csv", "--stats-json", dir + "/stats.json",
-         "--mass", "77", "--overrun-fault-ms", "500"},
-        {{2500, "params " + dir + "/live.json"},
-         {1000, "stop"},
-         {1000, "params " + dir + "/cutoff.json"},
-         {500, "start"},
-         {1000, "estop"},
-         {500, "clear"},
-         {300, "start"}});
-    ASSERT_EQ(rc, 0) << ReadAll(dir + "/cmd.err");
-    const std::string replies = ReadAll(dir + "/cmd.out");
-    ASSERT_EQ(Count(replies, "params: accepted"), 2u) << replies;
-    ASSERT_NE(replies.find("applied with a 0.5 s cross-fade"), std::string::npos) << replies;
-    ASSERT_EQ(Count(replies, "start: accepted (reason 0: assisting)"), 2u) << replies;
-    ASSERT_NE(replies.find("clear: accepted"), std::string::npos) << replies;
+  const int rc =
+      RunWithCommands(dir,
+                      {"--sim", "--scenario", dir + "/sc.txt", "--start", "--loa", "0.5",
+                       "--duration", "9", "--commands", "--record-inputs", dir + "/log.csv",
+                       "--stats-json", dir + "/stats.json", "--mass", "77",
+                       // A loop stall must not latch the overrun fault and refuse the commands.
+                       "--overrun-fault-ms", "500"},
+                      {{2500, "params " + dir + "/live.json"},
+                       {1000, "stop"},
+                       {1000, "params " + dir + "/cutoff.json"},
+                       {500, "start"},
+                       {1000, "estop"},
+                       {500, "clear"},
+                       {300, "start"}});
+  ASSERT_EQ(rc, 0) << ReadAll(dir + "/cmd.err");
+  const std::string replies = ReadAll(dir + "/cmd.out");
+  ASSERT_EQ(Count(replies, "params: accepted"), 2u) << replies;
+  ASSERT_NE(replies.find("applied with a 0.5 s cross-fade"), std::string::npos) << replies;
+  ASSERT_EQ(Count(replies, "start: accepted (reason 0: assisting)"), 2u) << replies;
+  ASSERT_NE(replies.find("clear: accepted"), std::string::npos) << replies;
 
-    const auto j = ReadJson(dir + "/stats.json");
-    const auto recorded = j["rows_recorded"].get<std::size_t>();
-    EXPECT_EQ(j["replayable_rows"].get<std::size_t>(), recorded)
-        << "no command ends the replayable part any more";
-    const LogTable t = ReadLogTable(dir + "/log.csv");
-    ASSERT_EQ(t.rows.size(), recorded);
-    const std::size_t c_version = t.Col("param_version"), c_reset = t.Col("law_reset"),
-                      c_clear = t.Col("fault_clear"), c_estop = t.Col("estop"),
-                      c_mass = t.Col("mass_kg");
-    ASSERT_LT(c_mass, t.names.size());
-    // Where each event is in the log, and the prefix a replay reads: the rows before the
-    // first loop stall (exotune-design refuses a step over twice the period).
-    std::vector<std::size_t> version_changes, resets, clears, estops;
-    std::size_t prefix = t.rows.size();
-    for (std::size_t i = 0; i < t.rows.size(); ++i) {
-      const auto& r = t.rows[i];
-      ASSERT_EQ(r.size(), t.names.size()) << "row " << i;
-      EXPECT_EQ(r[c_mass], "77");
-      if (i > 0 && r[c_version] != t.rows[i - 1][c_version]) version_changes.push_back(i);
-      if (r[c_reset] == "1") resets.push_back(i);
-      if (r[c_clear] == "1") clears.push_back(i);
-      if (r[c_estop] == "1") estops.push_back(i);
-      if (i > 0 && prefix == t.rows.size() &&
-          std::stod(r[0]) - std::stod(t.rows[i - 1][0]) > 0.0079)
-        prefix = i;
-    }
-    ASSERT_EQ(version_changes.size(), 2u);
-    ASSERT_EQ(resets.size(), 1u) << "the Stop's ramp ends with the law's Reset";
-    ASSERT_EQ(clears.size(), 1u);
-    ASSERT_EQ(estops.size(), 1u);
-    EXPECT_LT(version_changes[0], resets[0]);
-    EXPECT_LT(resets[0], version_changes[1]);
-    EXPECT_LT(estops[0], clears[0]);
-    const std::size_t last_event = clears[0] + 250;  // and a second of assistance after it
-    if (prefix < last_event) {
-      std::fprintf(stderr, "attempt %d: a loop stall %zu rows in, before the events\n", attempt,
-                   prefix);
-      continue;
-    }
-    {
-      std::ofstream out(dir + "/prefix.csv");
-      for (const auto& l : t.preamble) out << l << "\n";
-      std::ifstream in(dir + "/log.csv");
-      std::string line;
-      std::size_t data = 0;
-      bool header = false;
-      while (std::getline(in, line) && data < prefix) {
-        if (line.empty() || line[0] == '#' || !header) {
-          header = header || (!line.empty() && line[0] != '#');
-          continue;
-        }
-        out << line << "\n";
-        ++data;
-      }
-    }
-    double max_tau = 0.0;
-    for (std::size_t i = 0; i < prefix; ++i)
-      max_tau = std::max(max_tau, std::abs(std::stod(t.rows[i][t.Col("tau_cmd_l_Nm")])));
-    EXPECT_GT(max_tau, 2.0) << "the log has real assistance in it";
-
-    // The recording alone: its sets (the sidecar, named since the prefix has another
-    // name), its mass and its level.
-    const auto rep =
-        exotune::test::Run({kDesign, "replay", "--input", dir + "/prefix.csv", "--recorded-params",
-                            dir + "/log.csv.params.jsonl", "--out", dir + "/out.csv",
-                            "--rate-tolerance", "1", "--check-recorded"});
-    EXPECT_EQ(rep.status, 0) << rep.err;
-    EXPECT_NE(rep.err.find("reproduced bit-for-bit"), std::string::npos) << rep.err;
-    EXPECT_NE(rep.err.find("the recording's version 1, then 2 recorded change(s)"),
-              std::string::npos)
-        << rep.err;
-    // The designed profile throughout instead (the changes not applied): the torque
-    // differs from the first change on, so the test above could fail.
-    const auto other = exotune::test::Run({kDesign, "replay", "--params", def, "--input",
-                                           dir + "/prefix.csv", "--out", dir + "/out2.csv",
-                                           "--rate-tolerance", "1", "--check-recorded"});
-    EXPECT_EQ(other.status, 1) << other.err;
-    EXPECT_NE(other.err.find("records 2 parameter change(s)"), std::string::npos) << other.err;
-    EXPECT_NE(other.err.find("differ from the replay from line " +
-                             std::to_string(version_changes[0] + 4)),
-              std::string::npos)
-        << other.err;
-    if (prefix == t.rows.size()) {
-      std::fprintf(stderr, "the whole log replayed, the shutdown included (%zu rows)\n", prefix);
-    }
-    proved = true;
+  const auto j = ReadJson(dir + "/stats.json");
+  const auto recorded = j["rows_recorded"].get<std::size_t>();
+  EXPECT_EQ(j["replayable_rows"].get<std::size_t>(), recorded)
+      << "no command ends the replayable part any more";
+  const LogTable t = ReadLogTable(dir + "/log.csv");
+  ASSERT_EQ(t.rows.size(), recorded);
+  const std::size_t c_version = t.Col("param_version"), c_reset = t.Col("law_reset"),
+                    c_clear = t.Col("fault_clear"), c_estop = t.Col("estop"),
+                    c_mass = t.Col("mass_kg"), c_tau = t.Col("tau_cmd_l_Nm");
+  ASSERT_LT(c_mass, t.names.size());
+  std::vector<std::size_t> version_changes, resets, clears, estops;
+  double max_tau = 0.0;
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    const auto& r = t.rows[i];
+    ASSERT_EQ(r.size(), t.names.size()) << "row " << i;
+    EXPECT_EQ(r[c_mass], "77");
+    if (i > 0 && r[c_version] != t.rows[i - 1][c_version]) version_changes.push_back(i);
+    if (r[c_reset] == "1") resets.push_back(i);
+    if (r[c_clear] == "1") clears.push_back(i);
+    if (r[c_estop] == "1") estops.push_back(i);
+    max_tau = std::max(max_tau, std::abs(std::stod(r[c_tau])));
   }
-  if (!proved) GTEST_SKIP() << "three runs stalled before the events: nothing to replay";
+  ASSERT_EQ(version_changes.size(), 2u);
+  ASSERT_EQ(resets.size(), 1u) << "the Stop's ramp ends with the law's Reset";
+  ASSERT_EQ(clears.size(), 1u);
+  ASSERT_EQ(estops.size(), 1u);
+  EXPECT_LT(version_changes[0], resets[0]);
+  EXPECT_LT(resets[0], version_changes[1]);
+  EXPECT_LT(estops[0], clears[0]);
+  EXPECT_GT(max_tau, 2.0) << "the log has real assistance in it";
+
+  // The whole log, the shutdown included, from the recording alone.
+  const auto rep = ReplayWholeLog(dir);
+  EXPECT_EQ(rep.status, 0) << rep.err;
+  EXPECT_NE(rep.err.find("reproduced bit-for-bit"), std::string::npos) << rep.err;
+  EXPECT_NE(rep.err.find("the recording's version 1, then 2 recorded change(s)"), std::string::npos)
+      << rep.err;
+  // The designed profile throughout instead (the changes not applied): the torque
+  // differs from the first change's line on (4: two comments and the header), so the
+  // test above could fail.
+  const auto other = ReplayWholeLog(dir, {"--params", def});
+  EXPECT_EQ(other.status, 1) << other.err;
+  EXPECT_NE(other.err.find("records 2 parameter change(s)"), std::string::npos) << other.err;
+  EXPECT_NE(
+      other.err.find("differ from the replay from line " + std::to_string(version_changes[0] + 4)),
+      std::string::npos)
+      << other.err;
   std::filesystem::remove_all(dir);
 }
 
@@ -574,65 +546,43 @@ TEST(Daemon, RecordedInputsReplayBitForBitThroughParameterChangesStopsAndClears)
 TEST(Daemon, RecordedInputsReplayBitForBitThroughADeviceFaultAndItsClear) {
   const std::string dir = TempDir();
   Write(dir + "/sc.txt", "seed 4\nstand 1\nwalk natural 10\nat 3 can_reply_loss right 0.3\n");
-  bool proved = false;
-  for (int attempt = 0; attempt < 3 && !proved; ++attempt) {
-    const int rc =
-        RunWithCommands(dir,
-                        {"--sim", "--scenario", dir + "/sc.txt", "--start", "--loa", "0.5",
-                         "--duration", "7", "--commands", "--record-inputs", dir + "/log.csv",
-                         "--stats-json", dir + "/stats.json", "--overrun-fault-ms", "500"},
-                        // A clear restarts from level 0 (it never jumps back): ask for one again.
-                        {{4500, "clear"}, {700, "start"}, {100, "loa 0.5 0.1"}});
-    ASSERT_EQ(rc, 0) << ReadAll(dir + "/cmd.err");
-    const std::string replies = ReadAll(dir + "/cmd.out");
-    ASSERT_NE(replies.find("clear: accepted"), std::string::npos) << replies;
-    ASSERT_NE(replies.find("start: accepted (reason 0: assisting)"), std::string::npos) << replies;
-    const auto j = ReadJson(dir + "/stats.json");
-    EXPECT_EQ(j["fault"], 0) << "cleared";
-    const LogTable t = ReadLogTable(dir + "/log.csv");
-    const std::size_t c_raised = t.Col("fault_raised"), c_clear = t.Col("fault_clear");
-    std::size_t raised_at = 0, cleared_at = 0, prefix = t.rows.size();
-    for (std::size_t i = 0; i < t.rows.size(); ++i) {
-      if (t.rows[i][c_raised] != "0" && raised_at == 0) {
-        EXPECT_EQ(t.rows[i][c_raised], "41");
-        raised_at = i;
-      }
-      if (t.rows[i][c_clear] == "1") cleared_at = i;
-      if (i > 0 && prefix == t.rows.size() &&
-          std::stod(t.rows[i][0]) - std::stod(t.rows[i - 1][0]) > 0.0079)
-        prefix = i;
+  const int rc =
+      RunWithCommands(dir,
+                      {"--sim", "--scenario", dir + "/sc.txt", "--start", "--loa", "0.5",
+                       "--duration", "7", "--commands", "--record-inputs", dir + "/log.csv",
+                       "--stats-json", dir + "/stats.json", "--overrun-fault-ms", "500"},
+                      // A clear restarts from level 0 (it never jumps back): ask for one again.
+                      {{4500, "clear"}, {700, "start"}, {100, "loa 0.5 0.1"}});
+  ASSERT_EQ(rc, 0) << ReadAll(dir + "/cmd.err");
+  const std::string replies = ReadAll(dir + "/cmd.out");
+  ASSERT_NE(replies.find("clear: accepted"), std::string::npos) << replies;
+  ASSERT_NE(replies.find("start: accepted (reason 0: assisting)"), std::string::npos) << replies;
+  const auto j = ReadJson(dir + "/stats.json");
+  EXPECT_EQ(j["fault"], 0) << "cleared";
+  EXPECT_EQ(j["first_cause"], 0);
+  const LogTable t = ReadLogTable(dir + "/log.csv");
+  const std::size_t c_raised = t.Col("fault_raised"), c_clear = t.Col("fault_clear");
+  std::size_t raised_at = 0, cleared_at = 0;
+  double after_restart = 0.0;
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    if (t.rows[i][c_raised] != "0" && raised_at == 0) {
+      EXPECT_EQ(t.rows[i][c_raised], "41");
+      raised_at = i;
     }
-    ASSERT_GT(raised_at, 0u) << "the fault raised into the law is in the log";
-    ASSERT_GT(cleared_at, raised_at);
-    if (prefix < cleared_at + 250) {
-      std::fprintf(stderr, "attempt %d: a loop stall %zu rows in\n", attempt, prefix);
-      continue;
-    }
-    {
-      std::ofstream out(dir + "/prefix.csv");
-      for (const auto& l : t.preamble) out << l << "\n";
-      for (std::size_t i = 0; i < prefix; ++i) {
-        for (std::size_t c = 0; c < t.rows[i].size(); ++c) out << (c ? "," : "") << t.rows[i][c];
-        out << "\n";
-      }
-    }
-    double after_restart = 0.0;
-    for (std::size_t i = cleared_at; i < prefix; ++i)
+    if (t.rows[i][c_clear] == "1") cleared_at = i;
+    if (cleared_at > 0)
       after_restart =
           std::max(after_restart, std::abs(std::stod(t.rows[i][t.Col("tau_cmd_l_Nm")])));
-    EXPECT_GT(after_restart, 0.5) << "assistance again after the clear";
-    const auto rep =
-        exotune::test::Run({kDesign, "replay", "--input", dir + "/prefix.csv", "--recorded-params",
-                            dir + "/log.csv.params.jsonl", "--out", dir + "/out.csv",
-                            "--rate-tolerance", "1", "--check-recorded"});
-    EXPECT_EQ(rep.status, 0) << rep.err;
-    EXPECT_NE(rep.err.find("reproduced bit-for-bit"), std::string::npos) << rep.err;
-    EXPECT_NE(rep.err.find("(41) latched at line " + std::to_string(raised_at + 4)),
-              std::string::npos)
-        << rep.err;
-    proved = true;
   }
-  if (!proved) GTEST_SKIP() << "three runs stalled before the clear: nothing to replay";
+  ASSERT_GT(raised_at, 0u) << "the fault raised into the law is in the log";
+  ASSERT_GT(cleared_at, raised_at);
+  EXPECT_GT(after_restart, 0.5) << "assistance again after the clear";
+  const auto rep = ReplayWholeLog(dir);
+  EXPECT_EQ(rep.status, 0) << rep.err;
+  EXPECT_NE(rep.err.find("reproduced bit-for-bit"), std::string::npos) << rep.err;
+  EXPECT_NE(rep.err.find("(41) latched at line " + std::to_string(raised_at + 4)),
+            std::string::npos)
+      << rep.err;
   std::filesystem::remove_all(dir);
 }
 
