@@ -8,7 +8,6 @@
 #include <atomic>
 #include <cerrno>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <exotune/io/param_file.hpp>
@@ -22,7 +21,6 @@
 #include <thread>
 
 #include "cli_util.hpp"
-#include "firmware_profile_file.hpp"
 #include "tools.hpp"
 
 #ifdef EXOTUNE_HAVE_RUNTIME
@@ -205,11 +203,7 @@ int RunDaemon(int argc, char** argv) {
                  "'table' for the parameter table's defaults)");
   app.add_option("--mass", mass_kg, "participant body mass [kg]");
   app.add_option("--participant", participant, "participant code");
-  std::string profile_file;
-  auto* profile_opt = app.add_option("--profile", profile_name, "AK80-9 firmware profile");
-  app.add_option("--firmware-profile", profile_file,
-                 "AK80-9 firmware profile from a JSON file (device/README.md)")
-      ->excludes(profile_opt);
+  app.add_option("--profile", profile_name, "AK80-9 firmware profile");
   app.add_flag("--start", start, "start assisting as soon as ready");
   app.add_option("--loa", loa, "level of assistance asked for with --start (or kept for Start)")
       ->check(CLI::Range(0.0, 1.0));
@@ -279,29 +273,10 @@ int RunDaemon(int argc, char** argv) {
     std::fprintf(stderr, "exotune-controller: --scenario needs --sim\n");
     return 2;
   }
-  if (!(duration_s >= 0.0) || !std::isfinite(duration_s)) {
-    std::fprintf(stderr,
-                 "exotune-controller: --duration %g: must be a finite number of seconds >= 0 "
-                 "(0: until stopped)\n",
-                 duration_s);
+  const auto* profile = device::ak80::FindProfile(profile_name);
+  if (!profile) {
+    std::fprintf(stderr, "exotune-controller: unknown --profile '%s'\n", profile_name.c_str());
     return 2;
-  }
-  std::unique_ptr<LoadedProfile> loaded_profile;  // outlives everything that uses it
-  const device::ak80::FirmwareProfile* profile = nullptr;
-  if (!profile_file.empty()) {
-    std::string why;
-    loaded_profile = LoadFirmwareProfile(profile_file, &why);
-    if (!loaded_profile) {
-      std::fprintf(stderr, "exotune-controller: --firmware-profile %s\n", why.c_str());
-      return 2;
-    }
-    profile = &loaded_profile->profile;
-  } else {
-    profile = device::ak80::FindProfile(profile_name);
-    if (!profile) {
-      std::fprintf(stderr, "exotune-controller: unknown --profile '%s'\n", profile_name.c_str());
-      return 2;
-    }
   }
 
   RuntimeConfig cfg;
@@ -374,6 +349,15 @@ int RunDaemon(int argc, char** argv) {
     estop_probe = std::make_unique<EstopFrameProbe>(devices.can, *profile, cfg.motor_ids);
     devices.can = estop_probe.get();
   }
+  auto write_estop_frames = [&] {
+    for (EstopFrameProbe::Frame f; estop_probe && estop_probe->Take(&f);) {
+      std::fprintf(estop_file.get(),
+                   "{\"event\":\"estop_zero_torque_frame\",\"t_us\":%llu,\"motor\":%d,"
+                   "\"estop\":%u}\n",
+                   static_cast<unsigned long long>(f.t_us), f.motor_id, unsigned(f.estop));
+      std::fflush(estop_file.get());
+    }
+  };
   DeviceRuntime rt(cfg, devices);
   if (estop_probe) estop_probe->Attach(&rt);
   rt.Configure();  // throws with the device's name; main() reports it (exit 1)
@@ -479,13 +463,7 @@ int RunDaemon(int argc, char** argv) {
     }
     const RuntimeStatus now = rt.status();
     if (events) said.Update(now);
-    for (EstopFrameProbe::Frame f; estop_probe && estop_probe->Take(&f);) {
-      std::fprintf(estop_file.get(),
-                   "{\"event\":\"estop_zero_torque_frame\",\"t_us\":%llu,\"motor\":%d,"
-                   "\"estop\":%u}\n",
-                   static_cast<unsigned long long>(f.t_us), f.motor_id, unsigned(f.estop));
-      std::fflush(estop_file.get());
-    }
+    write_estop_frames();
     // Error-passive CAN: a warning at once (a fault latches if it lasts, README "Faults").
     if (const auto cs = now.can_state; cs != can_state) {
       if (cs == device::CanControllerState::kPassive)
@@ -508,6 +486,10 @@ int RunDaemon(int argc, char** argv) {
   loop.Join();
   quit = true;
   if (recorder) recorder->Stop();
+  write_estop_frames();  // the last ticks'
+  if (estop_probe && estop_probe->dropped() > 0)
+    std::fprintf(stderr, "exotune-controller: --estop-log: %llu e-stop frames not written\n",
+                 static_cast<unsigned long long>(estop_probe->dropped()));
 
   const LoopStats st = loop.stats();
   const RuntimeStatus s = rt.status();
