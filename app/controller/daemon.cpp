@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <exotune/io/param_file.hpp>
@@ -21,6 +22,7 @@
 #include <thread>
 
 #include "cli_util.hpp"
+#include "firmware_profile_file.hpp"
 #include "tools.hpp"
 
 #ifdef EXOTUNE_HAVE_RUNTIME
@@ -203,7 +205,11 @@ int RunDaemon(int argc, char** argv) {
                  "'table' for the parameter table's defaults)");
   app.add_option("--mass", mass_kg, "participant body mass [kg]");
   app.add_option("--participant", participant, "participant code");
-  app.add_option("--profile", profile_name, "AK80-9 firmware profile");
+  std::string profile_file;
+  auto* profile_opt = app.add_option("--profile", profile_name, "AK80-9 firmware profile");
+  app.add_option("--firmware-profile", profile_file,
+                 "AK80-9 firmware profile from a JSON file (device/README.md)")
+      ->excludes(profile_opt);
   app.add_flag("--start", start, "start assisting as soon as ready");
   app.add_option("--loa", loa, "level of assistance asked for with --start (or kept for Start)")
       ->check(CLI::Range(0.0, 1.0));
@@ -273,10 +279,29 @@ int RunDaemon(int argc, char** argv) {
     std::fprintf(stderr, "exotune-controller: --scenario needs --sim\n");
     return 2;
   }
-  const auto* profile = device::ak80::FindProfile(profile_name);
-  if (!profile) {
-    std::fprintf(stderr, "exotune-controller: unknown --profile '%s'\n", profile_name.c_str());
+  if (!(duration_s >= 0.0) || !std::isfinite(duration_s)) {
+    std::fprintf(stderr,
+                 "exotune-controller: --duration %g: must be a finite number of seconds >= 0 "
+                 "(0: until stopped)\n",
+                 duration_s);
     return 2;
+  }
+  std::unique_ptr<LoadedProfile> loaded_profile;  // outlives everything that uses it
+  const device::ak80::FirmwareProfile* profile = nullptr;
+  if (!profile_file.empty()) {
+    std::string why;
+    loaded_profile = LoadFirmwareProfile(profile_file, &why);
+    if (!loaded_profile) {
+      std::fprintf(stderr, "exotune-controller: --firmware-profile %s\n", why.c_str());
+      return 2;
+    }
+    profile = &loaded_profile->profile;
+  } else {
+    profile = device::ak80::FindProfile(profile_name);
+    if (!profile) {
+      std::fprintf(stderr, "exotune-controller: unknown --profile '%s'\n", profile_name.c_str());
+      return 2;
+    }
   }
 
   RuntimeConfig cfg;
