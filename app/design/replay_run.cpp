@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cstring>
 #include <stdexcept>
+#include <type_traits>
 
 #include "replay_number.hpp"
 
@@ -192,25 +193,64 @@ void CsvWriter::Close() {
 }
 
 namespace {
+// For each number column (in visiting order), an earlier one of the same row that often
+// holds the very same double (-1: none): tau_cmd is tau_filtered unless the clamp or the
+// slew limit acts, tau_gait_mod is tau_gait without attenuation, and both sides'
+// eta_sts_torso come from the one torso. On the benchmark's walking log these are 10 %
+// of the numbers that differ from the row before (0.51 M of 4.8 M).
+const std::array<std::int8_t, 64>& RowAliases() {
+  static const std::array<std::int8_t, 64> table = [] {
+    std::array<std::int8_t, 64> t{};
+    t.fill(-1);
+    std::vector<std::string> names;  // the number columns, as RowVisitor counts them
+    VisitOutputColumns(
+        ctl::ControllerOutput{}, [&](const char* base, int side, const char*, const auto& v) {
+          if constexpr (std::is_same_v<std::decay_t<decltype(v)>, double>)
+            names.push_back(std::string(base) + (side < 0 ? "" : side == 0 ? "_l" : "_r"));
+        });
+    auto at = [&](const std::string& n) {
+      return static_cast<std::size_t>(std::find(names.begin(), names.end(), n) - names.begin());
+    };
+    auto alias = [&](const std::string& col, const std::string& earlier) {
+      if (at(col) < t.size() && at(earlier) < at(col))
+        t[at(col)] = static_cast<std::int8_t>(at(earlier));
+    };
+    for (const std::string s : {"_l", "_r"}) {
+      alias("tau_cmd" + s, "tau_filtered" + s);
+      alias("tau_gait_mod" + s, "tau_gait" + s);
+    }
+    alias("eta_sts_torso_r", "eta_sts_torso_l");
+    return t;
+  }();
+  return table;
+}
+
 // Writes one row's values. A number equal (bit for bit) to the same column's in the row
 // before is copied from that row's text instead of formatted again (constants, held
-// values, saturated sigmoids: over a third of the numbers of a walking log).
+// values, saturated sigmoids: over a third of the numbers of a walking log), and one equal
+// to its alias column's in this row (RowAliases) from that text.
 struct RowVisitor {
   char** p;
   const NumberFormat* f;
   OutputRowCache* cache;
+  const std::array<std::int8_t, 64>& aliases = RowAliases();
   std::size_t column = 0;
   void operator()(const char*, int, const char*, double v) {
     if (cache == nullptr) {
       *p = WriteNumber(*p, v, *f);
       return;
     }
+    const std::int8_t alias = aliases[column];
     auto& c = cache->numbers[column++];
     const auto bits = std::bit_cast<std::uint64_t>(v);
     char* const at = *p;
     if (c.text != nullptr && c.bits == bits) {
       std::memcpy(at, c.text, kShortestRoom);  // c.text is a row back: no overlap
       *p = at + c.len;
+    } else if (const auto& a = cache->numbers[static_cast<std::size_t>(alias < 0 ? 0 : alias)];
+               alias >= 0 && a.bits == bits && a.text != nullptr) {
+      std::memcpy(at, a.text, a.len);  // this row's, just before: exactly its length
+      *p = at + a.len;
     } else {
       *p = WriteNumber(at, v, *f);
     }
