@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -60,7 +61,8 @@ TEST(Daemon, SimRunForADurationExitsZeroAndWritesStatistics) {
   std::filesystem::remove_all(dir);
 }
 
-TEST(Daemon, SigtermRampsDownLeavesMotorModeAndExitsZero) {
+// SIGINT and SIGTERM end the same way: the stop ramp, motor mode exited, exit 0.
+void SignalRampsDownLeavesMotorModeAndExitsZero(int sig) {
   const std::string dir = TempDir();
   const pid_t pid = fork();
   if (pid == 0) {
@@ -72,17 +74,25 @@ TEST(Daemon, SigtermRampsDownLeavesMotorModeAndExitsZero) {
   }
   std::this_thread::sleep_for(std::chrono::seconds(3));
   const auto t0 = std::chrono::steady_clock::now();
-  kill(pid, SIGTERM);
+  kill(pid, sig);
   int st = 0;
   waitpid(pid, &st, 0);
   const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ASSERT_TRUE(WIFEXITED(st));
-  EXPECT_EQ(WEXITSTATUS(st), 0);
+  EXPECT_EQ(WEXITSTATUS(st), 0) << strsignal(sig);
   EXPECT_LT(took, 2.0) << "ramp (0.5 s) and motor-mode exit are bounded";
   const auto j = ReadJson(dir + "/stats.json");
   EXPECT_EQ(j["final_state"], "stopped");
   EXPECT_TRUE(j["motors_exited"].get<bool>());
   std::filesystem::remove_all(dir);
+}
+
+TEST(Daemon, SigtermRampsDownLeavesMotorModeAndExitsZero) {
+  SignalRampsDownLeavesMotorModeAndExitsZero(SIGTERM);
+}
+
+TEST(Daemon, SigintRampsDownLeavesMotorModeAndExitsZero) {
+  SignalRampsDownLeavesMotorModeAndExitsZero(SIGINT);
 }
 
 TEST(Daemon, ScenarioErrorsNameTheLineAndExitTwo) {
@@ -107,6 +117,44 @@ TEST(Daemon, BadUsageExitsTwo) {
   EXPECT_EQ(exotune::test::Run({kExe, "--can", "can0"}).status, 2);
   EXPECT_EQ(exotune::test::Run({kExe, "--sim", "--rate", "5000"}).status, 2);
   EXPECT_EQ(exotune::test::Run({kExe, "--sim", "--profile", "nope"}).status, 2);
+}
+
+TEST(Daemon, NegativeOrNonFiniteDurationIsRefusedWithStatusTwo) {
+  for (const char* d : {"-1", "-0.5", "nan", "inf"}) {
+    const auto r = exotune::test::Run({kExe, "--sim", "--duration", d});
+    EXPECT_EQ(r.status, 2) << d << ": " << r.err;
+    EXPECT_NE(r.err.find("--duration"), std::string::npos) << r.err;
+  }
+}
+
+// The firmware profile from a file is the one the daemon uses: its torque range (15 N·m
+// here) bounds the effective limit below the designed 22 N·m (and the built-in 18).
+TEST(Daemon, FirmwareProfileFileIsUsedAndABadOneExitsTwoNamingTheField) {
+  const std::string dir = TempDir();
+  const std::string good =
+      R"({"name": "ak80-9-bench", "position_rad": [-12.5, 12.5], "velocity_rad_s": [-25.64, 25.64],
+          "torque_Nm": [-15, 15], "kp": [0, 500], "kd": [0, 5], "scaling": "katz",
+          "temperature_offset_C": -40, "reply_lengths": [8], "reply_id": 0,
+          "error_codes": "man1015"})";
+  Write(dir + "/good.json", good);
+  auto r = exotune::test::Run({kExe, "--sim", "--duration", "2", "--start", "--loa", "0.3",
+                               "--firmware-profile", dir + "/good.json", "--stats-json",
+                               dir + "/stats.json", "--overrun-fault-ms", "500"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = ReadJson(dir + "/stats.json");
+  EXPECT_EQ(j["fault"], 0) << j.dump();
+  EXPECT_EQ(j["torque_limit_Nm"], 15.0);
+  std::string bad = good;
+  bad.replace(bad.find("\"reply_id\": 0"), 13, "\"reply_id\": 9000");
+  Write(dir + "/bad.json", bad);
+  r = exotune::test::Run(
+      {kExe, "--sim", "--duration", "1", "--firmware-profile", dir + "/bad.json"});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find(dir + "/bad.json: reply_id: "), std::string::npos) << r.err;
+  r = exotune::test::Run({kExe, "--sim", "--duration", "1", "--profile", "ak80-9",
+                          "--firmware-profile", dir + "/good.json"});
+  EXPECT_EQ(r.status, 2) << "one or the other";
+  std::filesystem::remove_all(dir);
 }
 
 TEST(Daemon, ScheduledFaultLatchesAndIsReported) {
@@ -583,6 +631,46 @@ TEST(Daemon, RecordedInputsReplayBitForBitThroughADeviceFaultAndItsClear) {
   EXPECT_NE(rep.err.find("(41) latched at line " + std::to_string(raised_at + 4)),
             std::string::npos)
       << rep.err;
+  std::filesystem::remove_all(dir);
+}
+
+// `inject KIND ...` on --commands (the simulator's run-time faults, and the runtime's
+// NaN torque): the fault latches with its number, a clear brings the daemon back.
+TEST(Daemon, StdinInjectLatchesTheFaultAndAClearBringsItBack) {
+  const std::string dir = TempDir();
+  const int rc =
+      RunWithCommands(dir,
+                      {"--sim", "--start", "--loa", "0.3", "--duration", "6", "--commands",
+                       "--stats-json", dir + "/stats.json", "--overrun-fault-ms", "500"},
+                      {{2500, "inject can_stranger 0.3"},
+                       {400, "status"},
+                       {0, "inject explode left"},
+                       {300, "clear"},
+                       {600, "status"},
+                       {0, "start"},
+                       {200, "inject nan_torque"},
+                       {200, "status"}});
+  ASSERT_EQ(rc, 0) << ReadAll(dir + "/cmd.err");
+  const std::string out = ReadAll(dir + "/cmd.out");
+  std::vector<std::string> lines;
+  std::istringstream in(out);
+  for (std::string l; std::getline(in, l);) {
+    if (l.rfind("inject", 0) == 0 || l.rfind("error", 0) == 0 || l.rfind("clear", 0) == 0 ||
+        l.rfind("start", 0) == 0 || l.find("fault=") != std::string::npos)
+      lines.push_back(l);
+  }
+  ASSERT_EQ(lines.size(), 8u) << out;
+  EXPECT_EQ(lines[0], "inject: accepted (reason 0: injected)");
+  EXPECT_NE(lines[1].find("fault=4 (CAN reply from unknown motor)"), std::string::npos) << lines[1];
+  EXPECT_NE(lines[2].find("error: fault 'explode': unknown kind"), std::string::npos) << lines[2];
+  EXPECT_EQ(lines[3].rfind("clear: accepted", 0), 0u) << lines[3];
+  EXPECT_NE(lines[4].find("fault=0"), std::string::npos) << lines[4];
+  EXPECT_EQ(lines[5].rfind("start: accepted", 0), 0u) << lines[5];
+  EXPECT_EQ(lines[6], "inject: accepted (reason 0: injected)");
+  EXPECT_NE(lines[7].find("fault=36"), std::string::npos) << lines[7];
+  const auto j = ReadJson(dir + "/stats.json");
+  EXPECT_EQ(j["fault"], 36) << j.dump();
+  EXPECT_EQ(j["final_state"], "stopped");
   std::filesystem::remove_all(dir);
 }
 
