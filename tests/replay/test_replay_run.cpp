@@ -469,6 +469,36 @@ TEST(ReplayRun, ALogWithParameterChangesStopsAndFaultsReplaysBitForBit) {
   EXPECT_EQ(replay_all(no_freeze, &schedule.changes), 4300u);
 }
 
+// The output rows' text is the same with the row cache (a number repeated from the row
+// before, or equal to its related column's in the same row, is copied) as without it,
+// exactly, in both number formats. The rows below take both copy paths: tau_cmd equals
+// tau_filtered, which changes every row; beta is held for 20 rows.
+TEST(ReplayRun, CachedRowsAreByteIdenticalToFormattedOnes) {
+  ctl::ControllerOutput o{};
+  std::string plain, cached;
+  OutputRowCache cache;
+  std::vector<char> a(kMaxOutputRowChars * 64), b(kMaxOutputRowChars * 64);
+  for (const NumberFormat f : {NumberFormat::Exact(), NumberFormat::Decimals(6)}) {
+    char* pa = a.data();
+    char* pb = b.data();
+    cache = {};
+    for (int r = 0; r < 40; ++r) {
+      o.side[0].tau_filtered_Nm = 0.1 * r + 1.0 / 3.0;
+      o.side[0].tau_cmd_Nm = r % 3 == 0 ? 7.25 : o.side[0].tau_filtered_Nm;  // mostly equal
+      o.side[1].tau_gait = -0.01 * r;
+      o.side[1].tau_gait_mod = r % 2 ? o.side[1].tau_gait : 0.5 * o.side[1].tau_gait;
+      o.side[0].eta_sts_torso = o.side[1].eta_sts_torso = 1.0 / (r + 1.5);
+      o.beta = r < 20 ? 0.25 : 0.125 * r;  // held, then changing
+      pa = FormatOutputRow(pa, 0.004 * r, o, f);
+      pb = FormatOutputRow(pb, 0.004 * r, o, f, &cache);
+    }
+    plain.assign(a.data(), pa);
+    cached.assign(b.data(), pb);
+    EXPECT_EQ(cached, plain) << "decimals " << f.decimals;
+  }
+  EXPECT_NE(plain.find("7.25,"), std::string::npos);
+}
+
 // loa_target / loa_rate_per_s: the request is made before row 0 and again where the pair
 // changes; the level ramps toward it at the (clamped) rate, computed here tick by tick.
 TEST(ReplayRun, TheLogsLoaRequestIsAppliedWhereItChanges) {
