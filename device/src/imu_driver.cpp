@@ -26,7 +26,9 @@ void Gx5Imu::OnPacket(const mip::Packet& p, std::uint64_t now_us) {
               double{d.accel_g->y} * kStandardGravity_mps2,
               double{d.accel_g->z} * kStandardGravity_mps2};
     gyro_ = {double{d.gyro_rad_s->x}, double{d.gyro_rad_s->y}, double{d.gyro_rad_s->z}};
+    sensor_has_time_ = d.sensor_time.has_value();
     sensor_t_s_ = d.sensor_time ? d.sensor_time->tow_s : 0.0;
+    sensor_week_ = d.sensor_time ? d.sensor_time->week : 0;
     have_sensor_ = true;
     return;
   }
@@ -36,10 +38,27 @@ void Gx5Imu::OnPacket(const mip::Packet& p, std::uint64_t now_us) {
     return;
   }
   have_sensor_ = false;
+  // Both stamped: they must be the same instant, or the pair mixes two samples.
+  if (sensor_has_time_ && d.filter_time &&
+      (d.filter_time->week != sensor_week_ ||
+       std::abs(d.filter_time->tow_s - sensor_t_s_) > options_.max_pair_skew_s)) {
+    ++counters_.mismatched;
+    return;
+  }
+  const double t_device = d.filter_time ? d.filter_time->tow_s : sensor_t_s_;
+  const std::uint16_t week = d.filter_time ? d.filter_time->week : sensor_week_;
+  // Time goes forward (GPS week, then time of week, so a week rollover is forward): an
+  // older or repeated sample is not used.
+  if ((d.filter_time || sensor_has_time_) && latest_.seq > 0 &&
+      (week < latest_week_ || (week == latest_week_ && !(t_device > latest_.t_device_s)))) {
+    ++counters_.out_of_order;
+    return;
+  }
+  latest_week_ = week;
   ImuSample s;
   s.seq = latest_.seq + 1;
   s.t_host_us = now_us;
-  s.t_device_s = d.filter_time ? d.filter_time->tow_s : sensor_t_s_;
+  s.t_device_s = t_device;
   s.accel_mps2 = accel_;
   s.gyro_rad_s = gyro_;
   s.roll_rad = double{d.filter_euler->roll_rad};

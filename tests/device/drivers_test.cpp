@@ -4,6 +4,8 @@
 #include <linux/can/error.h>
 
 #include <cmath>
+#include <mutex>
+#include <vector>
 
 #include "exotune/device/ak80_actuator.hpp"
 #include "exotune/device/imu_driver.hpp"
@@ -207,6 +209,64 @@ TEST(Gx5Imu, AssemblesSamplesFromSensorAndFilterPackets) {
   port.SetLost(true);
   imu.Poll(3);
   EXPECT_TRUE(imu.port_lost());
+}
+
+// One sample's packets as the device would send them, stamped t_s (sensor) and
+// filter_t_s (filter).
+std::vector<std::uint8_t> Packets(sim::SimImuPort& port, double t_s, double filter_t_s,
+                                  double pitch_rad) {
+  std::vector<std::uint8_t> b;
+  sim::ImuTruth t;
+  t.pitch_rad = pitch_rad;
+  t.t_s = t_s;
+  std::lock_guard<std::mutex> l(port.mutex());
+  port.device().EncodeSensor(t, &b);
+  t.t_s = filter_t_s;
+  port.device().EncodeFilter(t, &b);
+  return b;
+}
+
+TEST(Gx5Imu, SamplesWhoseTimeGoesBackwardsAreDiscardedAndCounted) {
+  sim::SimImuPort port;
+  Gx5Imu imu(&port, "test");
+  std::string step;
+  ASSERT_TRUE(imu.Configure({}, std::chrono::milliseconds(50), &step).ok()) << step;
+  port.Inject(Packets(port, 1.000, 1.000, 0.10));
+  port.Inject(Packets(port, 1.004, 1.004, 0.11));
+  EXPECT_EQ(imu.Poll(1), 2);
+  // Late (1.002 after 1.004) and repeated (1.004 again): neither is used.
+  port.Inject(Packets(port, 1.002, 1.002, 0.90));
+  port.Inject(Packets(port, 1.004, 1.004, 0.91));
+  EXPECT_EQ(imu.Poll(2), 0);
+  EXPECT_EQ(imu.counters().out_of_order, 2u);
+  EXPECT_DOUBLE_EQ(imu.latest().t_device_s, 1.004);
+  EXPECT_NEAR(imu.latest().pitch_rad, 0.11, 1e-6);
+  EXPECT_EQ(imu.latest().seq, 2u);
+  // Time goes on: used again.
+  port.Inject(Packets(port, 1.008, 1.008, 0.12));
+  EXPECT_EQ(imu.Poll(3), 1);
+  EXPECT_NEAR(imu.latest().pitch_rad, 0.12, 1e-6);
+  EXPECT_EQ(imu.counters().out_of_order, 2u);
+}
+
+TEST(Gx5Imu, AFilterPacketFromAnotherInstantIsNotPairedAndIsCounted) {
+  sim::SimImuPort port;
+  Gx5Imu imu(&port, "test");
+  std::string step;
+  ASSERT_TRUE(imu.Configure({}, std::chrono::milliseconds(50), &step).ok()) << step;
+  port.Inject(Packets(port, 2.000, 2.000, 0.2));
+  EXPECT_EQ(imu.Poll(1), 1);
+  // The sensor packet of 2.004 with the filter packet of 2.008 (the sensor packet of
+  // 2.008 and the filter packet of 2.004 lost).
+  port.Inject(Packets(port, 2.004, 2.008, 0.7));
+  EXPECT_EQ(imu.Poll(2), 0);
+  EXPECT_EQ(imu.counters().mismatched, 1u);
+  EXPECT_NEAR(imu.latest().pitch_rad, 0.2, 1e-6);
+  // Within the skew (0.2 ms): the same instant, paired.
+  port.Inject(Packets(port, 2.012, 2.0122, 0.3));
+  EXPECT_EQ(imu.Poll(3), 1);
+  EXPECT_NEAR(imu.latest().pitch_rad, 0.3, 1e-6);
+  EXPECT_EQ(imu.counters().mismatched, 1u);
 }
 
 TEST(Gx5Imu, StuckAfterRepeatedIdenticalReadings) {

@@ -49,6 +49,11 @@ struct ImuCounters {
   std::uint64_t bad_checksums = 0;
   std::uint64_t bad_fields = 0;
   std::uint64_t unpaired = 0;  // a filter packet without its sensor packet
+  // Discarded, not used: a sample whose device time stamp is not after the last one's
+  // (a packet repeated or delivered out of order), and a filter packet whose time stamp
+  // is not its sensor packet's (the two come from different instants).
+  std::uint64_t out_of_order = 0;
+  std::uint64_t mismatched = 0;
   std::uint64_t read_errors = 0;
 };
 
@@ -58,6 +63,10 @@ struct ImuDriverOptions {
   // never repeats its float32 readings exactly for long; 50 samples is 0.2 s at 250 Hz.
   int stuck_samples = 50;
   std::chrono::microseconds packet_timeout{100'000};
+  // A filter packet belongs to the sensor packet before it when their device time
+  // stamps differ by at most this much [s]. Half a sample period at 1 kHz: the two are
+  // stamped with the same instant, and the next instant is at least 1 ms away.
+  double max_pair_skew_s = 0.0005;
 };
 
 class Gx5Imu {
@@ -93,6 +102,9 @@ class Gx5Imu {
   // The sensor packet waiting for its filter packet.
   bool have_sensor_ = false;
   double sensor_t_s_ = 0.0;
+  bool sensor_has_time_ = false;
+  std::uint16_t sensor_week_ = 0;
+  std::uint16_t latest_week_ = 0;
   std::array<double, 3> accel_{}, gyro_{};
   ImuCounters counters_{};
   std::uint64_t last_rejected_ = 0;

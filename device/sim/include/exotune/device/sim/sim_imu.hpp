@@ -55,14 +55,17 @@ class SimMipImu {
   // The last message formats written (0x0C/0x08 IMU, 0x0C/0x0A filter).
   std::vector<mip::StreamEntry> imu_format, filter_format;
 
+  // One sample's sensor (0x80) or filter (0x82) packet, stamped t.t_s, appended to *out
+  // whatever the streams' state (tests script out-of-order and mismatched packets).
+  void EncodeSensor(const ImuTruth& t, std::vector<std::uint8_t>* out) const;
+  void EncodeFilter(const ImuTruth& t, std::vector<std::uint8_t>* out) const;
+
  private:
   void Reply(std::uint8_t set, std::uint8_t cmd, std::uint8_t code,
              std::vector<std::uint8_t>* out) const;
   void ReplyRate(std::uint8_t cmd, std::uint8_t reply_desc, std::uint16_t rate,
                  std::vector<std::uint8_t>* out) const;
   void Handle(const mip::Packet& p, std::vector<std::uint8_t>* out);
-  void EncodeSensor(const ImuTruth& t, std::vector<std::uint8_t>* out) const;
-  void EncodeFilter(const ImuTruth& t, std::vector<std::uint8_t>* out) const;
 
   mip::Parser parser_;
   bool resumed_ = false;
