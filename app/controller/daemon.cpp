@@ -199,7 +199,9 @@ int RunDaemon(int argc, char** argv) {
   app.add_option("--rate", rate_hz, "loop rate [Hz]")->check(CLI::Range(1.0, 1000.0));
   app.add_option("--duration", duration_s, "run this long [s], then exit cleanly");
   app.add_option("--stats-json", stats_json, "write loop statistics here at exit");
-  app.add_option("--record-inputs", record, "record the law's inputs (replay log format)");
+  app.add_option("--record-inputs", record,
+                 "record the law's inputs (replay log format), and its parameter sets in "
+                 "FILE.params.jsonl");
   app.add_option("--params", params_file,
                  "parameter file (default: assets/profiles/default.json, the Phase-1 design; "
                  "'table' for the parameter table's defaults)");
