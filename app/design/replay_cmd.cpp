@@ -128,17 +128,20 @@ void RunAndWrite(rp::Replay& replay, const rp::InputLog& log, rp::CsvWriter& w,
       outs[slot][j] = replay.Step(first + j);
       on_tick(first + j, outs[slot][j]);
     }
-    if (pending.valid()) {
-      pending.get();
-      write_slot(pending_slot);
-    }
     if (parts == 1) {
       format_chunk(slot, first, rows);
       write_slot(slot);
       continue;
     }
+    // This chunk is formatted while the one before is written (its text is in the other
+    // slot): the write's copy into the page cache is as costly as the formatting, and
+    // done one after the other they left a CPU idle (2026-12-13: 0.21 s wall = CPU).
+    const bool write_before = pending.valid();
+    const std::size_t before = pending_slot;
+    if (write_before) pending.get();
     pending = std::async(std::launch::async, format_chunk, slot, first, rows);
     pending_slot = slot;
+    if (write_before) write_slot(before);
   }
   if (pending.valid()) {
     pending.get();
