@@ -78,8 +78,9 @@ struct Args {
 
 // Run the law over every row and write the output: the law runs on this thread a chunk
 // ahead while `threads` threads format the previous chunk (formatting numbers is ~10x the
-// law's cost). on_tick(i, output) is called on this thread, in order. The bytes are the
-// same whatever the number of threads.
+// law's cost), and this thread writes the chunk before that meanwhile. on_tick(i, output)
+// is called on this thread, in order. The bytes are the same whatever the number of
+// threads.
 template <class OnTick>
 void RunAndWrite(rp::Replay& replay, const rp::InputLog& log, rp::CsvWriter& w,
                  const rp::NumberFormat& format, unsigned threads, OnTick&& on_tick) {
