@@ -24,8 +24,8 @@ target_link_libraries(exotune_storage
   PRIVATE exotune::params_io nlohmann_json::nlohmann_json SQLite::SQLite3 ZLIB::ZLIB)
 target_compile_options(exotune_storage PRIVATE ${EXOTUNE_WARNINGS} -Wshadow -Wconversion)
 
-# The storage figures for ./exotune bench (bench/storage_bench.sh runs it).
-set(_storage_bench ${CMAKE_CURRENT_SOURCE_DIR}/../bench/storage_bench.cpp)
+# The storage figures for ./exotune bench (tests/bench/storage_bench.sh runs it).
+set(_storage_bench ${CMAKE_CURRENT_SOURCE_DIR}/../tests/bench/storage_bench.cpp)
 if(EXISTS ${_storage_bench})
   add_executable(exotune-storage-bench ${_storage_bench})
   target_link_libraries(exotune-storage-bench PRIVATE exotune::storage SQLite::SQLite3)

@@ -16,7 +16,7 @@ endfunction()
 set(EXOTUNE_DDS_LOOPBACK_ENV
   "CYCLONEDDS_URI=<General><Interfaces><NetworkInterface name='lo'/></Interfaces></General>")
 
-foreach(area arch controller design replay device storage ui app link e2e)
+foreach(area arch controller design replay device storage ui app link e2e bench)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt AND NOT area IN_LIST EXOTUNE_SKIP_PARTS)
     add_subdirectory(${area})
   endif()

@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# bench/run.sh collects figures into a table and a flat JSON object, and fails loudly on a
+# tests/bench/run.sh collects figures into a table and a flat JSON object, and fails loudly on a
 # figure that is not a number or is printed twice (arch.bench_run_collects_figures).
 set -euo pipefail
 SRC="${1:?usage: bench_run_check.sh SOURCE_DIR}"
 W="$(mktemp -d)"; trap 'rm -rf "$W"' EXIT
 mkdir -p "$W/bench" "$W/bin"
-cp "$SRC/bench/run.sh" "$W/bench/run.sh"
+cp "$SRC/tests/bench/run.sh" "$W/bench/run.sh"
 printf '#!/bin/sh\necho "controller.tick_ns 120.5"\necho "controller.allocations_per_tick 0.000000"\n' \
   >"$W/bin/exotune_bench_controller"
 chmod +x "$W/bin/exotune_bench_controller"
@@ -35,4 +35,4 @@ if bash "$W/bench/run.sh" "$W/bin" --json "$W/bad.json" >/dev/null 2>"$W/err.txt
 fi
 grep -q "part.plus: '+1' is not a number" "$W/err.txt" || { echo "FAIL: no message for +1"; cat "$W/err.txt"; exit 1; }
 grep -q "part.count: printed twice" "$W/err.txt" || { echo "FAIL: no message for the duplicate"; exit 1; }
-echo "bench/run.sh: figures collected, bad ones refused"
+echo "tests/bench/run.sh: figures collected, bad ones refused"

@@ -194,7 +194,7 @@ TEST(Commands, EstopZeroTorqueFrameIsLoggedFromTheTickThatTookIt) {
     ASSERT_GT(t_frame, estop.ack.t_sent_us);
     const double latency_ms = static_cast<double>(t_frame - estop.ack.t_sent_us) / 1000.0;
     RecordProperty("estop_ms_" + std::to_string(n), std::to_string(latency_ms));
-    EXPECT_LT(latency_ms, 100.0);  // the goal is 10 ms (bench/link_bench.sh); CI is loaded
+    EXPECT_LT(latency_ms, 100.0);  // the goal is 10 ms (tests/bench/link_bench.sh); CI is loaded
     // The tick that took it: flagged in telemetry; the next tick started after the frame.
     std::vector<TelemetrySample> t;
     for (const auto until = Clock::now() + ms(2000); Clock::now() < until;) {

@@ -34,6 +34,6 @@ endif()
 # The bench script prints the four storage figures in "name value" form.
 if(TARGET exotune-storage-bench)
   add_test(NAME storage_bench_prints_its_figures
-    COMMAND bash -c "out=$(${CMAKE_CURRENT_SOURCE_DIR}/../../bench/storage_bench.sh $<TARGET_FILE_DIR:exotune-storage-bench> --saves 10 --minutes 0.2 --dir ${CMAKE_CURRENT_BINARY_DIR}/bench-smoke) || exit 1; echo \"$out\"; for f in profile_save_p50_us profile_save_p99_us recording_rate_x_realtime recording_MB_per_hour; do echo \"$out\" | grep -Eq \"^storage\\.$f [0-9]+(\\.[0-9]+)?$\" || { echo missing $f; exit 1; }; done")
+    COMMAND bash -c "out=$(${CMAKE_CURRENT_SOURCE_DIR}/../bench/storage_bench.sh $<TARGET_FILE_DIR:exotune-storage-bench> --saves 10 --minutes 0.2 --dir ${CMAKE_CURRENT_BINARY_DIR}/bench-smoke) || exit 1; echo \"$out\"; for f in profile_save_p50_us profile_save_p99_us recording_rate_x_realtime recording_MB_per_hour; do echo \"$out\" | grep -Eq \"^storage\\.$f [0-9]+(\\.[0-9]+)?$\" || { echo missing $f; exit 1; }; done")
   set_tests_properties(storage_bench_prints_its_figures PROPERTIES LABELS integration)
 endif()

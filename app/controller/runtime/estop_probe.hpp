@@ -11,7 +11,7 @@
 // at step 7, on the same thread that calls Send; so the frame noted is the one the
 // e-stop's tick sent (DeviceRuntime::estops_taken() says when the loop took one). The
 // time is CLOCK_MONOTONIC in µs, the clock of the link's t_*_us fields, so a console on
-// the same host subtracts its own send time (bench/link_bench.sh: link.estop_p99_ms).
+// the same host subtracts its own send time (tests/bench/link_bench.sh: link.estop_p99_ms).
 // On the in-process bus "accepted" means delivered to the motors' endpoints; on SocketCAN
 // it means queued in the kernel for the interface.
 //

@@ -6,7 +6,7 @@
 # The fitted set goes to a scratch file that is removed afterwards; nothing in assets/
 # changes. design.fit_s is the fit's own wall time (the "wall_s" of `fit --json`).
 set -euo pipefail
-ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 BINDIR="${1:-$ROOT/build/release/bin}"
 [ $# -gt 0 ] && shift
 EXE="$BINDIR/exotune-design"

@@ -31,7 +31,7 @@ WORK="$(mktemp -d "${TMPDIR:-/tmp}/exotune-link-bench.XXXXXX")"
 DEV_PID=""
 cleanup() { [ -n "$DEV_PID" ] && kill "$DEV_PID" 2>/dev/null; wait 2>/dev/null; rm -rf "$WORK"; }
 trap cleanup EXIT
-bash "$HERE/../app/link/make-dev-pki.sh" "$WORK/pki" 2>/dev/null
+bash "$HERE/../../app/link/make-dev-pki.sh" "$WORK/pki" 2>/dev/null
 DOMAIN=$((200 + RANDOM % 30))
 
 # run_case NAME DEVICE_FLAGS CLIENT_FLAGS SCRIPT -> client output in $WORK/NAME.out

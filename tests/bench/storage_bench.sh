@@ -6,7 +6,7 @@
 # BINDIR defaults to build/release/bin. The database goes to a scratch folder next to
 # the binaries (on the disk a real database would use) and is removed afterwards.
 set -euo pipefail
-ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 BINDIR="$ROOT/build/release/bin"
 if [ $# -gt 0 ] && [ "${1#--}" = "$1" ]; then BINDIR="$1"; shift; fi
 EXE="$BINDIR/exotune-storage-bench"
