@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 
 namespace exotune::link {
@@ -40,13 +41,38 @@ TEST(Convert, TelemetryRoundTripKeepsEveryField) {
     side.heel_strike = true;
     side.limit = 97;
   }
+  s.sim_truth = true;
+  for (float* f : {&s.normative_moment_Nm[0], &s.normative_moment_Nm[1], &s.bio_moment_Nm[0],
+                   &s.bio_moment_Nm[1]})
+    *f = next();
   exotune_msgs_Telemetry m{};
   detail::ToMsg("exo-01", s, &m);
   EXPECT_STREQ(m.device_id, "exo-01");
-  EXPECT_EQ(m.message_version, kMessageVersion);
+  EXPECT_EQ(m.message_version, kTelemetryVersion);
+  EXPECT_TRUE(m.sim_truth);
   TelemetrySample back;
   detail::FromMsg(m, &back);
   EXPECT_EQ(std::memcmp(&back, &s, sizeof s), 0);
+}
+
+TEST(Convert, TelemetryWithoutSimTruthCarriesNaNMomentsNotZeros) {
+  TelemetrySample s;  // hardware: no truth; stale numbers in the fields must not leak
+  s.normative_moment_Nm = {12.0f, -3.0f};
+  s.bio_moment_Nm = {4.0f, 1.0f};
+  exotune_msgs_Telemetry m{};
+  detail::ToMsg("exo-01", s, &m);
+  EXPECT_FALSE(m.sim_truth);
+  TelemetrySample back;
+  back.normative_moment_Nm = {1.0f, 1.0f};
+  back.bio_moment_Nm = {1.0f, 1.0f};
+  detail::FromMsg(m, &back);
+  EXPECT_FALSE(back.sim_truth);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_TRUE(std::isnan(m.normative_moment_Nm[i]));
+    EXPECT_TRUE(std::isnan(m.bio_moment_Nm[i]));
+    EXPECT_TRUE(std::isnan(back.normative_moment_Nm[i]));
+    EXPECT_TRUE(std::isnan(back.bio_moment_Nm[i]));
+  }
 }
 
 TEST(Convert, CommandRoundTripKeepsEveryField) {

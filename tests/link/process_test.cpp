@@ -494,5 +494,64 @@ TEST(Loss, ConsoleKilledWithSigkillDeviceHoldsAssistanceAndFreezesTheRamp) {
   EXPECT_LT(s.loa, 0.8);
 }
 
+// Issue 4: under --sim the telemetry carries the simulated participant's moments, so the
+// console can show the biological moment live. While assisting, each side's normative
+// and biological moments are finite, and the biological one is the normative minus the
+// torque the simulated motor delivered. That torque comes back in the next tick's motor
+// reply (tau_measured_Nm: the reply to a command reports the torque before the motor
+// steps on), through the AK80-9 codec's 12-bit torque field (36 N·m / 4095 = 8.8 mN·m a
+// step, truncated rather than rounded: measured worst 8.79 mN·m), so the check is to one
+// step plus float rounding.
+TEST(Telemetry, SimCarriesNormativeAndBiologicalMomentsWithBioNormativeMinusExo) {
+  constexpr int kDomain = 73;
+  char dir[] = "/tmp/exotune-simtruth-XXXXXX";
+  ASSERT_NE(mkdtemp(dir), nullptr);
+  const std::string scenario = std::string(dir) + "/walk.scenario";
+  std::ofstream(scenario) << "seed 3\nwalk natural 300\n";  // walking from the first tick
+  auto dev = StartDevice(kDomain, "exo", {"--scenario", scenario});
+  auto console = Console(kDomain);
+  ASSERT_TRUE(Alive(*console, "exo"));
+  const TelemetryRing* ring = WaitTelemetry(*console, "exo", ms(3000));
+  ASSERT_NE(ring, nullptr) << "no telemetry at all within 3 s";
+  ASSERT_TRUE(console->Start("exo").accepted());
+  ASSERT_TRUE(console->SetLoa("exo", 0.6, 1.0).accepted());
+  ASSERT_TRUE(console->WaitFor(
+      "exo", [](const DeviceInfo& d) { return d.status.loa > 0.55; }, ms(10000)));
+  std::this_thread::sleep_for(ms(2500));  // two strides and more at that level
+  std::vector<TelemetrySample> t;
+  ring->CopyLatest(500, &t);
+  ASSERT_GE(t.size(), 400u);
+  constexpr float kTol_Nm = 36.0f / 4095.0f + 0.001f;  // one codec step, float rounding
+  std::size_t pairs = 0, off = 0;
+  float max_exo_Nm = 0.0f, max_normative_Nm = 0.0f, worst_Nm = 0.0f;
+  for (std::size_t k = 0; k + 1 < t.size(); ++k) {
+    const TelemetrySample& a = t[k];
+    ASSERT_TRUE(a.sim_truth) << "seq " << a.seq;
+    for (std::size_t i = 0; i < 2; ++i) {
+      ASSERT_TRUE(std::isfinite(a.normative_moment_Nm[i])) << "seq " << a.seq << " side " << i;
+      ASSERT_TRUE(std::isfinite(a.bio_moment_Nm[i])) << "seq " << a.seq << " side " << i;
+    }
+    const TelemetrySample& b = t[k + 1];
+    if (b.seq != a.seq + 1 || !(a.flags & kFlagAssisting) || !(b.flags & kFlagAssisting)) continue;
+    for (std::size_t i = 0; i < 2; ++i) {
+      const float exo = b.side[i].tau_measured_Nm;
+      const float err = std::fabs(a.bio_moment_Nm[i] - (a.normative_moment_Nm[i] - exo));
+      ++pairs;
+      if (err > kTol_Nm) ++off;
+      worst_Nm = std::max(worst_Nm, err);
+      max_exo_Nm = std::max(max_exo_Nm, std::fabs(exo));
+      max_normative_Nm = std::max(max_normative_Nm, std::fabs(a.normative_moment_Nm[i]));
+    }
+  }
+  RecordProperty("bio_check_worst_Nm", std::to_string(worst_Nm));
+  ASSERT_GE(pairs, 600u) << "too few consecutive assisting ticks";
+  EXPECT_EQ(off, 0u) << off << " of " << pairs << " side-ticks off, worst " << worst_Nm << " N·m";
+  // Not 0 = 0 - 0: walking at 70 kg loads the hip by tens of N·m, the exo assists by several.
+  EXPECT_GT(max_normative_Nm, 20.0f);
+  EXPECT_GT(max_exo_Nm, 3.0f);
+  std::error_code ec;
+  std::filesystem::remove_all(dir, ec);
+}
+
 }  // namespace
 }  // namespace exotune::link::test

@@ -154,6 +154,14 @@ link::TelemetrySample ToLinkTelemetry(const TelemetryRecord& r) {
     ss.heel_strike = so.heel_strike;
     ss.limit = static_cast<std::uint16_t>(so.limit);
   }
+  // --sim: the simulator's moments; hardware leaves the NaN defaults and no flag.
+  t.sim_truth = r.sim.present;
+  if (r.sim.present) {
+    for (std::size_t i = 0; i < 2; ++i) {
+      t.normative_moment_Nm[i] = float(r.sim.normative_moment_Nm[i]);
+      t.bio_moment_Nm[i] = float(r.sim.bio_moment_Nm[i]);
+    }
+  }
   return t;
 }
 

@@ -640,7 +640,11 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
     return;
   }
   // 0-1. Simulated world, then the devices.
-  if (dev_.sim) dev_.sim->Advance(now_us);
+  SimMoments sim_moments;
+  if (dev_.sim) {
+    dev_.sim->Advance(now_us);
+    sim_moments = dev_.sim->Moments();
+  }
   ++tick_;
   bus_.Poll(now_us);
   std::array<int, 3> fresh{};
@@ -871,6 +875,7 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
   rec.law_ran = law_runs;
   rec.ramp_frozen = frozen;
   rec.estop = estop;
+  rec.sim = sim_moments;
   for (std::size_t i = 0; i < 2; ++i) {
     rec.torque_sent_Nm[i] = tau[i];
     const auto& rd = bus_.reading(i);

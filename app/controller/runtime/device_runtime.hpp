@@ -3,7 +3,8 @@
 // API").
 //
 // One tick (STYLE.md R2), Tick(now_us):
-//   0. sim only: the simulated exoskeleton advances to now_us
+//   0. sim only: the simulated exoskeleton advances to now_us; its moments (SimMoments)
+//      go into this tick's telemetry
 //   1. read the devices: CAN replies (never waiting), every IMU's bytes
 //   2. dt = now - previous tick (the tick's sample instant), clamped to
 //      [period/4, min(5 periods, 20 ms)]
@@ -36,6 +37,7 @@
 #include <chrono>
 #include <cstdint>
 #include <exotune/controller/controller.hpp>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -133,11 +135,24 @@ struct RuntimeConfig {
   device::Ak80BusOptions bus{};
 };
 
+// What only the simulated world knows, per side (law frame, flexion positive): the
+// participant's normative hip moment and the part of it left to the participant's
+// muscles once the exoskeleton's delivered torque is taken off (issue 4: the in-silico
+// energetics, live). Hardware has no such truth: present is false, the moments NaN.
+struct SimMoments {
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  bool present = false;
+  std::array<double, 2> normative_moment_Nm = {kNaN, kNaN};  // [N·m] moment/kg x mass
+  std::array<double, 2> bio_moment_Nm = {kNaN, kNaN};        // [N·m] normative - exo
+};
+
 // The hook the simulated exoskeleton plugs into (nullptr on hardware).
 class SimHook {
  public:
   virtual ~SimHook() = default;
   virtual void Advance(std::uint64_t now_us) = 0;
+  // The moments as of the last Advance (called right after it, on the loop's thread).
+  virtual SimMoments Moments() const { return {}; }
 };
 
 // What the runtime drives; not owned, must outlive it.
@@ -168,6 +183,7 @@ struct TelemetryRecord {
   std::array<std::uint8_t, 2> motor_error{};
   bool ramp_frozen = false;
   bool estop = false;
+  SimMoments sim{};  // --sim only (present); NaN on hardware
 };
 using TelemetryQueue = SpscQueue<TelemetryRecord, 1024>;  // about 4 s at 250 Hz
 

@@ -264,6 +264,9 @@ void SimExoskeleton::Advance(std::uint64_t now_us) {
     tr.motor_temp_C[i] = motors_[i]->temperature_C();
   }
   tr.active_faults = active_mask_;
+  moments_.present = true;
+  moments_.normative_moment_Nm = tr.normative_moment_Nm;
+  moments_.bio_moment_Nm = tr.bio_moment_Nm;
   std::lock_guard<std::mutex> l(truth_mu_);
   truth_ = tr;
 }

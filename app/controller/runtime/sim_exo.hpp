@@ -26,7 +26,7 @@
 // Faults: scheduled in the scenario, or injected at run time with Inject() (thread-
 // safe; applied at the next Advance).
 //
-// Thread safety: Advance on one thread; Inject and truth() from any.
+// Thread safety: Advance and Moments on one thread; Inject and truth() from any.
 #pragma once
 
 #include <array>
@@ -89,6 +89,8 @@ class SimExoskeleton final : public SimHook {
   device::sim::VirtualCanBus::Endpoint* ConnectSniffer() { return bus_.Connect(); }
 
   void Advance(std::uint64_t now_us) override;
+  // truth()'s moments as of the last Advance, without its lock (Advance's thread only).
+  SimMoments Moments() const override { return moments_; }
   // A fault now (at_s is ignored; duration from now).
   void Inject(const ScheduledFault& f);
 
@@ -137,6 +139,7 @@ class SimExoskeleton final : public SimHook {
   std::uint64_t rng_;
   mutable std::mutex truth_mu_;
   SimTruth truth_{};
+  SimMoments moments_{};  // Advance's thread only
 };
 
 }  // namespace exotune::runtime

@@ -22,7 +22,7 @@ namespace exotune::link::detail {
 
 void ToMsg(const std::string& device_id, const TelemetrySample& s, exotune_msgs_Telemetry* m) {
   CopyString(m->device_id, device_id);
-  m->message_version = kMessageVersion;
+  m->message_version = kTelemetryVersion;
 #define X(f) m->f = s.f;
   EXOTUNE_LINK_TELEMETRY_FIELDS(X)
   for (int i = 0; i < 2; ++i) {
@@ -32,6 +32,12 @@ void ToMsg(const std::string& device_id, const TelemetrySample& s, exotune_msgs_
 #define X(f) out.f = in.f;
     EXOTUNE_LINK_SIDE_FIELDS(X)
 #undef X
+  }
+  // Without the simulator's truth the moments go as NaN, whatever the sample held.
+  m->sim_truth = s.sim_truth;
+  for (std::size_t i = 0; i < 2; ++i) {
+    m->normative_moment_Nm[i] = s.sim_truth ? s.normative_moment_Nm[i] : TelemetrySample::kNaNf;
+    m->bio_moment_Nm[i] = s.sim_truth ? s.bio_moment_Nm[i] : TelemetrySample::kNaNf;
   }
 }
 
@@ -45,6 +51,11 @@ void FromMsg(const exotune_msgs_Telemetry& m, TelemetrySample* s) {
 #define X(f) out.f = in.f;
     EXOTUNE_LINK_SIDE_FIELDS(X)
 #undef X
+  }
+  s->sim_truth = m.sim_truth;
+  for (std::size_t i = 0; i < 2; ++i) {
+    s->normative_moment_Nm[i] = m.sim_truth ? m.normative_moment_Nm[i] : TelemetrySample::kNaNf;
+    s->bio_moment_Nm[i] = m.sim_truth ? m.bio_moment_Nm[i] : TelemetrySample::kNaNf;
   }
 }
 

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <exotune/controller/fault.hpp>
 #include <exotune/controller/params.hpp>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -16,6 +17,7 @@
 namespace exotune::link {
 
 inline constexpr std::uint16_t kMessageVersion = 1;
+inline constexpr std::uint16_t kTelemetryVersion = 2;   // Telemetry: 2 added the sim truth
 inline constexpr std::size_t kDeviceIdMax = 32;         // string<32>
 inline constexpr std::size_t kConsoleIdMax = 63;        // string<63>
 inline constexpr std::size_t kParticipantCodeMax = 32;  // string<32>
@@ -175,6 +177,12 @@ struct TelemetrySample {
   std::uint16_t fault = 0, limit = 0;
   std::uint32_t flags = 0;
   std::array<SideSample, 2> side{};
+  // Telemetry version 2: the simulator's truth per side [N·m], flexion positive
+  // (exotune-controller --sim only). Hardware: sim_truth false, the moments NaN.
+  static constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
+  bool sim_truth = false;
+  std::array<float, 2> normative_moment_Nm = {kNaNf, kNaNf};  // activity's moment/kg x mass
+  std::array<float, 2> bio_moment_Nm = {kNaNf, kNaNf};        // normative - exo delivered
 };
 
 // The device's state (IDL: Status). The loop fills what it knows; the server adds the
