@@ -213,8 +213,8 @@ TEST(Daemon, RecordedInputsReplayBitForBit) {
   Write(dir + "/sc.txt",
         "seed 3\nstand 1\nwalk natural 4\nstairs up 3\nstand 1\nat 1.5 imu_dropout left 0.012\n");
   bool proved = false;
-  // A stall early in a run leaves too short a prefix: try again (up to three runs).
-  for (int attempt = 0; attempt < 3; ++attempt) {
+  // One run: the whole log replays, loop stalls included (--rate-tolerance 1000 below).
+  {
     const auto r = exotune::test::Run({kExe, "--sim", "--scenario", dir + "/sc.txt", "--start",
                                        "--loa", "0.5", "--duration", "9", "--record-inputs",
                                        dir + "/log.csv", "--stats-json", dir + "/stats.json"});
@@ -223,19 +223,11 @@ TEST(Daemon, RecordedInputsReplayBitForBit) {
     const auto rows = j["rows_recorded"].get<std::size_t>();
     const auto replayable = j["replayable_rows"].get<std::size_t>();
     EXPECT_GT(rows, 2000u);
-    // Every row is replayable (the shutdown too) unless a row could not be queued; a loop
-    // stall (a loaded machine, a sanitizer build) makes a step the replay refuses, and
-    // the prefix below ends before it.
+    // Every row is replayable (the shutdown too) unless a row could not be queued.
     EXPECT_EQ(replayable, rows);
-    if (replayable <= rows - 200) {
-      std::fprintf(stderr, "attempt %d: %zu of %zu rows replayable (a loop stall)\n", attempt,
-                   replayable, rows);
-    }
-    // The replayable prefix: comments, header, rows. exotune-design replay refuses a log
-    // whose time step varies by more than 100 % (--rate-tolerance <= 1); on a loaded
-    // machine (or a VM losing its CPU) the loop may stall a tick or two, which the log
-    // records faithfully. So the prefix ends before the first such step, and must still
-    // hold at least 2 s of ticks.
+    // The replayable rows: comments, header, rows. On a loaded machine (or a VM losing its
+    // CPU) the loop may stall, which the log records faithfully with its time step; the
+    // law uses the recorded dt_s, and --rate-tolerance 1000 lets the replay take them.
     std::ifstream in(dir + "/log.csv");
     double prev_t = -1.0;
     std::ofstream out(dir + "/prefix.csv");
@@ -252,7 +244,7 @@ TEST(Daemon, RecordedInputsReplayBitForBit) {
         continue;
       }
       const double t = std::stod(line.substr(0, line.find(',')));
-      if (prev_t >= 0.0 && t - prev_t > 0.0079) break;
+      EXPECT_GT(t, prev_t) << "row " << data;
       prev_t = t;
       if (data++ >= replayable) break;
       out << line << "\n";
@@ -265,10 +257,7 @@ TEST(Daemon, RecordedInputsReplayBitForBit) {
       }
     }
     out.close();
-    if (data < 500) {
-      std::fprintf(stderr, "attempt %d: the loop stalled %zu ticks in\n", attempt, data);
-      continue;
-    }
+    ASSERT_GT(data, 2000u) << "rows replayable";
     EXPECT_GT(max_tau, 2.0) << "the log has real assistance in it";
     EXPECT_GE(invalid_left, 2) << "the dropout is in the log";
     // The daemon ran the designed default profile (its default): replay that one.
@@ -276,15 +265,13 @@ TEST(Daemon, RecordedInputsReplayBitForBit) {
         {kDesign, "replay", "--params",
          std::string(EXOTUNE_SOURCE_DIR) + "/assets/profiles/default.json", "--input",
          dir + "/prefix.csv", "--out", dir + "/out.csv", "--loa", "0.5", "--mass", "70",
-         // The loop's real jitter: steps up to 2 periods
-         // (the law uses the recorded dt_s anyway).
-         "--rate-tolerance", "1", "--check-recorded"});
+         // The loop's real jitter and stalls (the law uses the recorded dt_s).
+         "--rate-tolerance", "1000", "--check-recorded"});
     EXPECT_EQ(rep.status, 0) << rep.err;
     EXPECT_NE(rep.err.find("reproduced"), std::string::npos) << rep.err;
     proved = true;
-    break;
   }
-  if (!proved) GTEST_SKIP() << "three runs stalled within 2 s: no prefix to replay";
+  EXPECT_TRUE(proved);
   std::filesystem::remove_all(dir);
 }
 
@@ -295,7 +282,7 @@ TEST(Daemon, RecordedInputsReplayBitForBitThroughLevelChanges) {
   const std::string dir = TempDir();
   Write(dir + "/sc.txt", "seed 5\nstand 1\nwalk natural 5\nstairs up 2\nstand 1\n");
   bool proved = false;
-  for (int attempt = 0; attempt < 3 && !proved; ++attempt) {
+  {
     int in[2];
     ASSERT_EQ(pipe(in), 0);
     const pid_t pid = fork();
@@ -339,14 +326,14 @@ TEST(Daemon, RecordedInputsReplayBitForBitThroughLevelChanges) {
     const auto rows = j["rows_recorded"].get<std::size_t>();
     const auto replayable = j["replayable_rows"].get<std::size_t>();
     EXPECT_GT(rows, 2000u);
-    // The rows where loa_target changes, over the whole log; and, as above, the prefix a
-    // replay reads: the replayable rows before the first loop stall.
+    // The rows where loa_target changes, over the whole log; and, as above, the rows a
+    // replay reads: every replayable row, loop stalls included.
     std::ifstream in_log(dir + "/log.csv");
     std::ofstream out(dir + "/prefix.csv");
     std::string line, prev_target;
     std::size_t row = 0, prefix = 0, col_target = 0;
     std::vector<std::size_t> changes;
-    bool header = false, stalled = false;
+    bool header = false;
     double prev_t = -1.0;
     while (std::getline(in_log, line)) {
       if (line.empty()) continue;
@@ -370,9 +357,9 @@ TEST(Daemon, RecordedInputsReplayBitForBitThroughLevelChanges) {
         prev_target = f;
       }
       const double t = std::stod(line.substr(0, line.find(',')));
-      stalled = stalled || (prev_t >= 0.0 && t - prev_t > 0.0079);
+      EXPECT_GT(t, prev_t) << "row " << row;
       prev_t = t;
-      if (!stalled && row < replayable) {
+      if (row < replayable) {
         out << line << "\n";
         prefix = row + 1;
       }
@@ -385,24 +372,18 @@ TEST(Daemon, RecordedInputsReplayBitForBitThroughLevelChanges) {
     if (j["fault"].get<int>() == 0) {
       EXPECT_GT(replayable, changes[1] + 250) << "the level changes do not end the replayable part";
     }
-    if (prefix < changes[1] + 250) {
-      std::fprintf(stderr,
-                   "attempt %d: %zu of %zu rows replayable, changes at %zu and %zu, a loop "
-                   "stall %zu rows in\n",
-                   attempt, replayable, rows, changes[0], changes[1], prefix);
-      continue;
-    }
+    ASSERT_GE(prefix, changes[1] + 250) << "rows replayable past the second change";
     const auto rep =
         exotune::test::Run({kDesign, "replay", "--params",
                             std::string(EXOTUNE_SOURCE_DIR) + "/assets/profiles/default.json",
                             "--input", dir + "/prefix.csv", "--out", dir + "/out.csv", "--loa",
-                            "0.5", "--mass", "70", "--rate-tolerance", "1", "--check-recorded"});
+                            "0.5", "--mass", "70", "--rate-tolerance", "1000", "--check-recorded"});
     EXPECT_EQ(rep.status, 0) << rep.err;
     EXPECT_NE(rep.err.find("reproduced bit-for-bit"), std::string::npos) << rep.err;
     EXPECT_NE(rep.err.find("--loa is ignored"), std::string::npos) << rep.err;
     proved = true;
   }
-  if (!proved) GTEST_SKIP() << "three runs stalled before the level changes: nothing to replay";
+  EXPECT_TRUE(proved);
   std::filesystem::remove_all(dir);
 }
 
