@@ -174,6 +174,7 @@ void ConsoleApp::Update(double now_s) {
     d.simulated = device_.simulated();
   }
   d.state = model_.device.selected_id.empty() ? ui::DeviceState::kDisconnected : st.state;
+  if (d.state == ui::DeviceState::kDisconnected) d.sim_truth = false;  // no device, no truth
   d.fault = st.fault;
   d.limit = st.limit;
   d.firmware_profile = st.firmware;

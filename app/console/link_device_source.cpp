@@ -218,6 +218,14 @@ ui::TelemetrySample LinkDeviceSource::ToUiSample(const link::TelemetrySample& s,
   }
   u[C::kBeta] = s.beta;
   u[C::kLoa] = s.loa;
+  // exotune-controller --sim: the simulator's moments (the link leaves NaN without).
+  u.sim_truth = s.sim_truth;
+  if (s.sim_truth) {
+    u[C::kNormLeft] = s.normative_moment_Nm[0];
+    u[C::kNormRight] = s.normative_moment_Nm[1];
+    u[C::kBioLeft] = s.bio_moment_Nm[0];
+    u[C::kBioRight] = s.bio_moment_Nm[1];
+  }
   return u;
 }
 

@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <thread>
 
 #include "console_app.hpp"
@@ -113,6 +115,38 @@ TEST(ConsoleOverLink, ADeviceThatVanishesMidApplyLeavesTheDraftAndSaysSo) {
   EXPECT_TRUE(m.participant.versions.empty()) << "nothing was saved as applied";
   EXPECT_TRUE(r.RunUntil([&] { return m.device.state == ui::DeviceState::kDisconnected; }, 3.0))
       << "the device shows as lost";
+}
+
+// Issue 4: the daemon's simulator sends its truth, and the console shows the biological
+// moment (normative - exo) as a simulated trace with the positive work it saves.
+TEST(ConsoleOverLink, SimulatedDaemonsBiologicalMomentReachesTheTraces) {
+  Rig r(174, "exo-c3");
+  ASSERT_TRUE(r.found);
+  const auto& m = r.app->model();
+  ASSERT_TRUE(r.RunUntil([&] { return m.device.state == ui::DeviceState::kIdle; }, 5.0));
+  EXPECT_TRUE(m.device.sim_truth) << "the daemon runs --sim";
+  r.Do(in::StartAssistance{});
+  r.Do(in::SetLoaTarget{0.5, 1.0});
+  // Walking (after the scenario's 5 s of standing) at a level: the two moments part.
+  float parted_Nm = 0.0f;
+  const bool parted = r.RunUntil(
+      [&] {
+        const std::size_t n = m.traces.size();
+        for (std::size_t i = n > 250 ? n - 250 : 0; i < n; ++i) {
+          const float norm = m.traces.value(ui::Channel::kNormLeft, i);
+          const float bio = m.traces.value(ui::Channel::kBioLeft, i);
+          if (std::isfinite(norm) && std::isfinite(bio))
+            parted_Nm = std::max(parted_Nm, std::fabs(norm - bio));
+        }
+        return parted_Nm > 3.0f;
+      },
+      20.0);
+  EXPECT_TRUE(parted) << "normative and biological differ by the exo torque: " << parted_Nm;
+  ASSERT_TRUE(m.device.sim_truth);
+  bool shown = false;
+  for (const auto& p : ui::TracePlots(m, ui::ViewState{}))
+    if (p.id == "##simmoment") shown = p.title.find("Simulated") != std::string::npos;
+  EXPECT_TRUE(shown) << "the traces show the simulated hip moment";
 }
 
 }  // namespace

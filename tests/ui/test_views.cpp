@@ -227,5 +227,71 @@ TEST(ParamTitle, IsTheNameInWordsWithoutTheSide) {
   EXPECT_EQ(ParamTitle(ParamId::kOutTorqueLimit), "Torque limit");
 }
 
+// Issue 4: the simulated biological moment is a trace only while the device sends the
+// simulator's truth; a model fed by hardware (or the local simulation) never shows it.
+bool HasPlot(const std::vector<TracePlotInfo>& plots, const std::string& id) {
+  for (const auto& p : plots)
+    if (p.id == id) return true;
+  return false;
+}
+
+void AddSimTruth(ConsoleModel* m, double from_s, double seconds, bool truth) {
+  for (int i = 0; i < static_cast<int>(seconds * 250); ++i) {
+    TelemetrySample s;
+    s.t_s = from_s + i / 250.0;
+    const float v = static_cast<float>(std::sin(2 * M_PI * s.t_s));  // [rad/s]
+    s[Channel::kVelLeft] = s[Channel::kVelRight] = v;
+    if (truth) {
+      s.sim_truth = true;
+      s[Channel::kNormLeft] = s[Channel::kNormRight] = 10.0f * v;  // positive power only
+      s[Channel::kBioLeft] = s[Channel::kBioRight] = 6.0f * v;     // the exo took 4 v
+    }
+    m->AddTelemetry(s);
+  }
+}
+
+TEST(Traces, SimulatedMomentPlotOnlyWhileTheTelemetryCarriesTheTruth) {
+  test::Headless ui;
+  ViewState vs;
+  ConsoleModel m = MakeWalkingModel(5);
+  EXPECT_FALSE(m.device.sim_truth);
+  EXPECT_FALSE(HasPlot(TracePlots(m, vs), "##simmoment"));
+  EXPECT_EQ(TracePlots(m, vs).size(), 4u) << "angle, torque, power, context";
+
+  AddSimTruth(&m, 5.0, 20.0, true);
+  ASSERT_TRUE(m.device.sim_truth);
+  const auto plots = TracePlots(m, vs);
+  ASSERT_TRUE(HasPlot(plots, "##simmoment"));
+  for (const auto& p : plots) {
+    if (p.id != "##simmoment") continue;
+    EXPECT_NE(p.title.find("Simulated"), std::string::npos) << p.title;
+    // 6 v x v against 10 v x v: the biological positive work is 40 % less.
+    EXPECT_NE(p.title.find("-40 %"), std::string::npos) << p.title;
+    ASSERT_EQ(p.labels.size(), 4u);
+    EXPECT_NE(p.labels[2].find("bio"), std::string::npos);
+    EXPECT_NE(p.labels[2].find("exo"), std::string::npos);
+  }
+  for (int f = 0; f < 3; ++f) ui.Frame(m, vs);  // drawn without an assert
+
+  AddSimTruth(&m, 25.0, 1.0, false);  // a device without truth (hardware) takes over
+  EXPECT_FALSE(m.device.sim_truth);
+  EXPECT_FALSE(HasPlot(TracePlots(m, vs), "##simmoment"));
+}
+
+TEST(Traces, SimPositiveWorkIntegratesOnlyPositivePowerAndSkipsMissingTruth) {
+  ConsoleModel m;
+  AddSimTruth(&m, 0.0, 4.0, true);
+  const SimPositiveWork w = ComputeSimPositiveWork(m.traces, 0.0, 4.0);
+  // Two sides x 4 s x mean of 10 sin^2 = 5 W: 40 J normative, 24 J biological.
+  EXPECT_NEAR(w.normative_J, 40.0, 0.2);
+  EXPECT_NEAR(w.bio_J, 24.0, 0.2);
+  EXPECT_NEAR(w.reduction(), 0.4, 1e-3);
+  ConsoleModel none;
+  AddSimTruth(&none, 0.0, 4.0, false);  // NaN moments: no work, no reduction
+  const SimPositiveWork z = ComputeSimPositiveWork(none.traces, 0.0, 4.0);
+  EXPECT_EQ(z.samples, 0u);
+  EXPECT_TRUE(std::isnan(z.reduction()));
+}
+
 }  // namespace
 }  // namespace exotune::ui

@@ -175,10 +175,37 @@ int ParamsView::DraftChanges() const {
   return n;
 }
 
+double SimPositiveWork::reduction() const {
+  return normative_J > 0.0 ? 1.0 - bio_J / normative_J : std::nan("");
+}
+
+SimPositiveWork ComputeSimPositiveWork(const TraceBuffer& buf, double t0_s, double t1_s) {
+  SimPositiveWork w;
+  constexpr Channel kVel[2] = {Channel::kVelLeft, Channel::kVelRight};
+  constexpr Channel kNorm[2] = {Channel::kNormLeft, Channel::kNormRight};
+  constexpr Channel kBio[2] = {Channel::kBioLeft, Channel::kBioRight};
+  const std::size_t i0 = buf.LowerBound(t0_s);
+  for (std::size_t i = i0 == 0 ? 1 : i0; i < buf.size() && buf.time(i) <= t1_s; ++i) {
+    const double dt = buf.time(i) - buf.time(i - 1);
+    if (!(dt > 0.0) || dt > 0.1) continue;  // a gap (pause, reconnect) is no work
+    bool any = false;
+    for (std::size_t k = 0; k < 2; ++k) {
+      const double v = buf.value(kVel[k], i), n = buf.value(kNorm[k], i), b = buf.value(kBio[k], i);
+      if (!std::isfinite(v) || !std::isfinite(n) || !std::isfinite(b)) continue;
+      w.normative_J += std::max(0.0, n * v) * dt;
+      w.bio_J += std::max(0.0, b * v) * dt;
+      any = true;
+    }
+    if (any) ++w.samples;
+  }
+  return w;
+}
+
 void ConsoleModel::AddTelemetry(const TelemetrySample& s) {
   traces.Push(s);
   strides.Add(s);
   now_s = s.t_s;
+  device.sim_truth = s.sim_truth;
   if (s.heel_strike[0]) AddMarker(s.t_s, TraceMarker::Kind::kHeelStrikeLeft, {});
   if (s.heel_strike[1]) AddMarker(s.t_s, TraceMarker::Kind::kHeelStrikeRight, {});
 }

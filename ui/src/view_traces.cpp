@@ -3,10 +3,13 @@
 #include <imgui.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <exotune/controller/params.hpp>
 #include <exotune/ui/plot.hpp>
 #include <exotune/ui/views.hpp>
+#include <string>
+#include <vector>
 
 #include "view_common.hpp"
 
@@ -28,7 +31,98 @@ void Interact(const PlotInteraction& it, const ConsoleModel& m, ViewState& vs) {
     vs.traces_pan_s = std::clamp(vs.traces_pan_s - it.drag_dt_s, 0.0, max_pan);
   }
 }
+
+// One stacked plot: what DrawTracesPanel draws and TracePlots reports.
+struct PlotDef {
+  const char* id;
+  std::string title;
+  std::vector<TraceSeries> series;
+  double lo, hi;
+  bool fixed;
+};
+
+// The visible window's right edge (device time).
+double WindowRight(const ConsoleModel& m, const ViewState& vs) {
+  return vs.traces_paused ? vs.traces_paused_at_s - vs.traces_pan_s : m.now_s;
+}
+
+std::vector<PlotDef> BuildPlots(const ConsoleModel& m, const ViewState& vs) {
+  std::vector<PlotDef> p;
+  p.push_back({"##angle",
+               "Hip angle [deg]",
+               {{Channel::kHipLeft, kDeg, color::kLeft, "left", 1.0f},
+                {Channel::kHipRight, kDeg, color::kRight, "right", 1.0f}},
+               -20,
+               40,
+               false});
+  if (vs.show_velocity)
+    p.push_back({"##vel",
+                 "Hip velocity [deg/s]",
+                 {{Channel::kVelLeft, kDeg, color::kLeft, "left", 1.0f},
+                  {Channel::kVelRight, kDeg, color::kRight, "right", 1.0f}},
+                 -100,
+                 100,
+                 false});
+  p.push_back({"##torque",
+               "Exo torque [N·m]",
+               {{Channel::kTauCmdLeft, 1.0, color::kLeft, "L cmd", 1.0f},
+                {Channel::kTauCmdRight, 1.0, color::kRight, "R cmd", 1.0f},
+                {Channel::kTauMeasLeft, 1.0, color::kLeftMeasured, "L meas", 1.0f},
+                {Channel::kTauMeasRight, 1.0, color::kRightMeasured, "R meas", 1.0f}},
+               -5,
+               5,
+               false});
+  p.push_back({"##power",
+               "Exo power [W]",
+               {{Channel::kPowLeft, 1.0, color::kLeft, "left", 1.0f},
+                {Channel::kPowRight, 1.0, color::kRight, "right", 1.0f}},
+               -10,
+               10,
+               false});
+  if (m.device.sim_truth) {
+    // Issue 4: the in-silico energetics, live. Only the simulator knows the participant's
+    // moment, so the plot is labelled simulated and never drawn for hardware.
+    const double right = WindowRight(m, vs);
+    const SimPositiveWork w = ComputeSimPositiveWork(m.traces, right - vs.traces_window_s, right);
+    char t[96];
+    const double r = w.reduction();
+    if (std::isfinite(r))
+      std::snprintf(t, sizeof t, "Simulated hip moment [N·m]: bio +work %+.0f %%", -100.0 * r);
+    else
+      std::snprintf(t, sizeof t, "Simulated hip moment [N·m]");
+    p.push_back({"##simmoment",
+                 t,
+                 {{Channel::kNormLeft, 1.0, color::kLeftMeasured, "L norm", 1.0f},
+                  {Channel::kNormRight, 1.0, color::kRightMeasured, "R norm", 1.0f},
+                  {Channel::kBioLeft, 1.0, color::kLeft, "L bio = norm \xE2\x88\x92 exo", 1.5f},
+                  {Channel::kBioRight, 1.0, color::kRight, "R bio", 1.5f}},
+                 -20,
+                 20,
+                 false});
+  }
+  if (vs.show_context)
+    p.push_back({"##context",
+                 "Context [0-1]",
+                 {{Channel::kAlphaLeft, 1.0, color::kLeft, "\xCE\xB1 L", 1.0f},
+                  {Channel::kAlphaRight, 1.0, color::kRight, "\xCE\xB1 R", 1.0f},
+                  {Channel::kBeta, 1.0, color::kBluishGreen, "\xCE\xB2 STS", 1.0f},
+                  {Channel::kLoa, 1.0, color::kReddishPurple, "LoA", 2.0f}},
+                 0,
+                 1,
+                 true});
+  return p;
+}
 }  // namespace
+
+std::vector<TracePlotInfo> TracePlots(const ConsoleModel& m, const ViewState& vs) {
+  std::vector<TracePlotInfo> v;
+  for (const PlotDef& d : BuildPlots(m, vs)) {
+    TracePlotInfo i{d.id, d.title, {}};
+    for (const TraceSeries& s : d.series) i.labels.emplace_back(s.label);
+    v.push_back(std::move(i));
+  }
+  return v;
+}
 
 void DrawTracesPanel(const ConsoleModel& m, ViewState& vs, UiIntents& out) {
   (void)out;
@@ -54,7 +148,7 @@ void DrawTracesPanel(const ConsoleModel& m, ViewState& vs, UiIntents& out) {
       ColoredText(color::kWarn, b);
     }
 
-    const double right = vs.traces_paused ? vs.traces_paused_at_s - vs.traces_pan_s : m.now_s;
+    const double right = WindowRight(m, vs);
     TimePlotSpec base;
     base.t1_s = right;
     base.t0_s = right - vs.traces_window_s;
@@ -62,44 +156,23 @@ void DrawTracesPanel(const ConsoleModel& m, ViewState& vs, UiIntents& out) {
     base.markers = &m.markers;
     base.heel_strikes = true;
 
-    const TraceSeries angle[] = {{Channel::kHipLeft, kDeg, color::kLeft, "left", 1.0f},
-                                 {Channel::kHipRight, kDeg, color::kRight, "right", 1.0f}};
-    const TraceSeries vel[] = {{Channel::kVelLeft, kDeg, color::kLeft, "left", 1.0f},
-                               {Channel::kVelRight, kDeg, color::kRight, "right", 1.0f}};
-    const TraceSeries torque[] = {
-        {Channel::kTauCmdLeft, 1.0, color::kLeft, "L cmd", 1.0f},
-        {Channel::kTauCmdRight, 1.0, color::kRight, "R cmd", 1.0f},
-        {Channel::kTauMeasLeft, 1.0, color::kLeftMeasured, "L meas", 1.0f},
-        {Channel::kTauMeasRight, 1.0, color::kRightMeasured, "R meas", 1.0f}};
-    const TraceSeries power[] = {{Channel::kPowLeft, 1.0, color::kLeft, "left", 1.0f},
-                                 {Channel::kPowRight, 1.0, color::kRight, "right", 1.0f}};
-    const TraceSeries context[] = {{Channel::kAlphaLeft, 1.0, color::kLeft, "\xCE\xB1 L", 1.0f},
-                                   {Channel::kAlphaRight, 1.0, color::kRight, "\xCE\xB1 R", 1.0f},
-                                   {Channel::kBeta, 1.0, color::kBluishGreen, "\xCE\xB2 STS", 1.0f},
-                                   {Channel::kLoa, 1.0, color::kReddishPurple, "LoA", 2.0f}};
-
-    const int plots = 3 + (vs.show_velocity ? 1 : 0) + (vs.show_context ? 1 : 0);
+    const std::vector<PlotDef> defs = BuildPlots(m, vs);
+    const int plots = static_cast<int>(defs.size());
     const float avail = ImGui::GetContentRegionAvail().y;
     const float gap = ImGui::GetStyle().ItemSpacing.y;
     const float h = (avail - gap * static_cast<float>(plots - 1)) / static_cast<float>(plots);
     const float w = ImGui::GetContentRegionAvail().x;
     int drawn = 0;
-    auto plot = [&](const char* id, const char* title, std::span<const TraceSeries> s, double lo,
-                    double hi, bool fixed) {
+    for (const PlotDef& d : defs) {
       TimePlotSpec spec = base;
-      spec.id = id;
-      spec.title = title;
-      spec.y_min = lo;
-      spec.y_max = hi;
-      spec.auto_y = !fixed;
+      spec.id = d.id;
+      spec.title = d.title.c_str();
+      spec.y_min = d.lo;
+      spec.y_max = d.hi;
+      spec.auto_y = !d.fixed;
       spec.show_time_labels = ++drawn == plots;
-      Interact(TimePlot(m.traces, spec, s, ImVec2(w, h)), m, vs);
-    };
-    plot("##angle", "Hip angle [deg]", angle, -20, 40, false);
-    if (vs.show_velocity) plot("##vel", "Hip velocity [deg/s]", vel, -100, 100, false);
-    plot("##torque", "Exo torque [N·m]", torque, -5, 5, false);
-    plot("##power", "Exo power [W]", power, -10, 10, false);
-    if (vs.show_context) plot("##context", "Context [0-1]", context, 0, 1, true);
+      Interact(TimePlot(m.traces, spec, d.series, ImVec2(w, h)), m, vs);
+    }
   }
   ImGui::End();
 }

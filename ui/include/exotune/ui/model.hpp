@@ -16,6 +16,7 @@
 #include <exotune/controller/controller.hpp>
 #include <exotune/controller/fault.hpp>
 #include <exotune/controller/params.hpp>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -43,15 +44,27 @@ enum class Channel : std::uint8_t {
   kAlphaRight,    //
   kBeta,          // gait / sit-to-stand blend [0, 1]
   kLoa,           // level of assistance in use [0, 1]
+  // The simulator's truth (TelemetrySample::sim_truth; NaN without it), flexion positive:
+  kNormLeft,   // normative hip moment of the participant [N·m]
+  kNormRight,  //
+  kBioLeft,    // biological moment left: normative - delivered exo torque [N·m]
+  kBioRight,   //
   kCount,
 };
 inline constexpr std::size_t kChannelCount = static_cast<std::size_t>(Channel::kCount);
 
 // One telemetry sample as the console receives it (one per control tick).
 struct TelemetrySample {
+  TelemetrySample() {  // no truth unless a filler sets it: NaN, not 0 N·m
+    for (Channel c :
+         {Channel::kNormLeft, Channel::kNormRight, Channel::kBioLeft, Channel::kBioRight})
+      (*this)[c] = std::numeric_limits<float>::quiet_NaN();
+  }
   double t_s = 0.0;  // device time
   std::array<float, kChannelCount> v{};
   std::array<bool, 2> heel_strike{};  // a heel strike this tick, per side
+  // The device sent the simulator's truth (kNorm*, kBio*): exotune-controller --sim.
+  bool sim_truth = false;
   float& operator[](Channel c) { return v[static_cast<std::size_t>(c)]; }
   float operator[](Channel c) const { return v[static_cast<std::size_t>(c)]; }
 };
@@ -79,6 +92,18 @@ class TraceBuffer {
   std::size_t head_ = 0;  // index of the oldest sample
   std::size_t size_ = 0;
 };
+
+// Positive work at the hip over [t0_s, t1_s], both sides, from the simulator's truth:
+// the integral of max(0, moment x hip velocity) (kVel*, the law's filtered velocity) for
+// the normative moment and for the biological one (normative - exo). Samples without
+// truth (NaN) are skipped. reduction() is 1 - bio/normative: what the exoskeleton took
+// off the participant's positive work (NaN when there is no normative positive work).
+struct SimPositiveWork {
+  double normative_J = 0.0, bio_J = 0.0;
+  std::size_t samples = 0;
+  double reduction() const;
+};
+SimPositiveWork ComputeSimPositiveWork(const TraceBuffer& buf, double t0_s, double t1_s);
 
 // Marks on the time axis: heel strikes and parameter applies.
 struct TraceMarker {
@@ -157,6 +182,9 @@ struct DeviceView {
   std::string firmware_profile;  // e.g. "AK80-9 fw 3 (MIT frames)"
   std::string source_label;      // where the data comes from, e.g. "local simulation"
   bool simulated = false;
+  // The newest telemetry carries the simulator's moments (exotune-controller --sim): the
+  // traces add the simulated biological moment. Hardware never sets it.
+  bool sim_truth = false;
   double loop_hz = 0.0;
   std::uint64_t overruns = 0;
   double status_age_s = 0.0;  // time since the last status: a stale link shows

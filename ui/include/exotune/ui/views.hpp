@@ -17,6 +17,7 @@
 #include <exotune/ui/intents.hpp>
 #include <exotune/ui/model.hpp>
 #include <string>
+#include <vector>
 
 struct ImVec2;
 
@@ -68,6 +69,14 @@ void DrawAssistancePanel(const ConsoleModel& m, ViewState& vs, UiIntents& out);
 void DrawParametersPanel(const ConsoleModel& m, ViewState& vs, UiIntents& out);
 void DrawPreviewPanel(const ConsoleModel& m, ViewState& vs, UiIntents& out);
 void DrawTracesPanel(const ConsoleModel& m, ViewState& vs, UiIntents& out);
+// The live traces' plots, top to bottom, as DrawTracesPanel stacks them: id, title (with
+// units) and legend labels. "Simulated hip moment" is there only while the telemetry
+// carries the simulator's truth (m.device.sim_truth).
+struct TracePlotInfo {
+  std::string id, title;
+  std::vector<std::string> labels;
+};
+std::vector<TracePlotInfo> TracePlots(const ConsoleModel& m, const ViewState& vs);
 void DrawStridePanel(const ConsoleModel& m, ViewState& vs, UiIntents& out);
 void DrawLogPanel(const ConsoleModel& m, ViewState& vs, UiIntents& out);
 
