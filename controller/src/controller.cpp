@@ -139,19 +139,31 @@ ControllerOutput Controller::Tick(const ControllerInput& in, double dt_s) noexce
       Latch(Fault::kNonFiniteInput);
       continue;
     }
+    if (std::abs(t.angle_rad) > kSensorAngleMax_rad ||
+        std::abs(t.accel_normal_mps2) > kSensorAccelMax_mps2) {
+      Latch(Fault::kInputOutOfRange);
+      continue;
+    }
     thigh_last_[Idx(s)] = t;
     have_thigh_[Idx(s)] = true;
   }
   if (in.torso.valid) {
     if (!Finite(in.torso.angle_rad) || !Finite(in.torso.accel_vertical_mps2)) {
       Latch(Fault::kNonFiniteInput);
+    } else if (std::abs(in.torso.angle_rad) > kSensorAngleMax_rad ||
+               std::abs(in.torso.accel_vertical_mps2) > kSensorAccelMax_mps2) {
+      Latch(Fault::kInputOutOfRange);
     } else {
       torso_last_ = in.torso;
       have_torso_ = true;
     }
   }
   for (double v : in.hip_vel_rad_s) {
-    if (std::isinf(v)) Latch(Fault::kNonFiniteInput);
+    if (std::isinf(v)) {
+      Latch(Fault::kNonFiniteInput);
+    } else if (std::abs(v) > kSensorHipVelMax_rad_s) {  // NaN: not given
+      Latch(Fault::kInputOutOfRange);
+    }
   }
   const auto stale_us = static_cast<std::uint64_t>(p[ParamId::kSafetyStaleTimeout] * 1e6);
   auto is_stale = [&](bool have, std::uint64_t t_sample_us) {

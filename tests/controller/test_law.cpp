@@ -234,6 +234,55 @@ TEST(Faults, NanInputLatchesAndRampsTorqueToZeroWithinFaultRamp) {
   EXPECT_TRUE(c.RequestLoa(1.0, 0.1).refused);
 }
 
+// A finite value no sensor can report (corrupt data: a 3e38 rad pitch, 100 g) latches
+// its own fault in every channel, and the torque ramps to zero; values at the edges of
+// the sensors' ranges are accepted.
+TEST(Faults, FiniteButImpossibleSensorValueLatchesOutOfRange) {
+  for (int channel = 0; channel < 8; ++channel) {
+    auto c = MakeAssistingController();
+    auto o = RunToSteadyAssistance(c);
+    ASSERT_LT(o.side[0].tau_cmd_Nm, -20.0);
+    // At the edge: no fault.
+    auto edge = MakeInput(0.5, -0.2, 0.1, 1000000 + 400 * 4000);
+    edge.thigh[1].accel_normal_mps2 = kSensorAccelMax_mps2;
+    edge.hip_vel_rad_s = {kSensorHipVelMax_rad_s, kNaN};
+    EXPECT_EQ(c.Tick(edge, kDt_s).fault, Fault::kNone) << "channel " << channel;
+    auto in = MakeInput(0.5, -0.2, 0.1, 1000000 + 401 * 4000);
+    switch (channel) {
+      case 0:
+        in.thigh[0].angle_rad = 3e38;
+        break;
+      case 1:
+        in.thigh[1].angle_rad = -4.0;
+        break;
+      case 2:
+        in.torso.angle_rad = 3.2;
+        break;
+      case 3:
+        in.thigh[0].accel_normal_mps2 = 1e3;
+        break;
+      case 4:
+        in.thigh[1].accel_normal_mps2 = -200.0;
+        break;
+      case 5:
+        in.torso.accel_vertical_mps2 = 1e9;
+        break;
+      case 6:
+        in.hip_vel_rad_s = {60.0, kNaN};
+        break;
+      default:
+        in.hip_vel_rad_s = {0.0, -1e6};
+        break;
+    }
+    o = c.Tick(in, kDt_s);
+    EXPECT_EQ(o.fault, Fault::kInputOutOfRange) << "channel " << channel;
+    const int ramp_ticks = int(0.2 / kDt_s);  // safety.fault_ramp = 0.2 s
+    for (int k = 1; k <= ramp_ticks + 1; ++k) o = TickAt(c, 0.5, -0.2, 0.1, 401 + k);
+    EXPECT_EQ(o.side[0].tau_cmd_Nm, 0.0) << "channel " << channel;
+    EXPECT_EQ(o.fault, Fault::kInputOutOfRange) << "latched, channel " << channel;
+  }
+}
+
 TEST(Faults, ClearRestartsFromZeroAssistance) {
   auto c = MakeAssistingController();
   RunToSteadyAssistance(c);

@@ -675,7 +675,8 @@ TEST(FaultTable, EveryLatchingFaultTheDaemonRaisesHasAReaction) {
                   Fault::kImuStaleLeft,     Fault::kImuStaleRight,   Fault::kImuStaleTorso,
                   Fault::kNonFiniteOutput,  Fault::kEstop,           Fault::kTickOverrun,
                   Fault::kActuatorOverTemp, Fault::kActuatorError,   Fault::kActuatorReplyLost,
-                  Fault::kBadTimeStep,      Fault::kSensorStuck,     Fault::kConsoleLost}) {
+                  Fault::kBadTimeStep,      Fault::kSensorStuck,     Fault::kConsoleLost,
+                  Fault::kInputOutOfRange}) {
     EXPECT_NE(FindFaultInfo(f), nullptr) << unsigned(f);
   }
   EXPECT_EQ(FaultForErrorByte(ak80::DefaultProfile(), 1), Fault::kActuatorOverTemp);

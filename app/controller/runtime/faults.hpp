@@ -76,6 +76,10 @@ inline constexpr FaultInfo kFaultTable[] = {
      "always"},
     {Fault::kSensorStuck, "an IMU repeats bit-identical readings for 50 samples",
      Reaction::kRampHold, "the IMU's readings change again"},
+    {Fault::kInputOutOfRange,
+     "the law got a finite sensor value beyond what the sensors report (|angle| > pi, "
+     "|acceleration| > 16 g, |hip velocity| > 50 rad/s)",
+     Reaction::kRampHold, "always"},
     {Fault::kConsoleLost, "the commanding console went away (FreezeRamp(true))",
      Reaction::kReportOnly, "a console is back (FreezeRamp(false))"},
 };

@@ -29,6 +29,14 @@ constexpr std::size_t Idx(Side s) { return static_cast<std::size_t>(s); }
 
 inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
+// What the sensors can report at all. A finite value beyond these is corrupt data, not a
+// posture or a motion: it latches Fault::kInputOutOfRange like a NaN latches
+// kNonFiniteInput. Segment angles are Euler angles in [-pi, pi]; the GX5's widest
+// accelerometer range is +-16 g; 50 rad/s (2900 deg/s) is far beyond any hip motion.
+inline constexpr double kSensorAngleMax_rad = 3.14159265358979323846;
+inline constexpr double kSensorAccelMax_mps2 = 16.0 * 9.80665;
+inline constexpr double kSensorHipVelMax_rad_s = 50.0;
+
 // One thigh IMU, as the law needs it (calibrated).
 struct ThighSample {
   double angle_rad = 0.0;          // thigh to vertical, knee ahead of hip positive

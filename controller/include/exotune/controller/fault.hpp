@@ -34,7 +34,8 @@ enum class Fault : std::uint16_t {
   kActuatorReplyLost = 41,
   kBadTimeStep = 42,
   kSensorStuck = 43,
-  kConsoleLost = 44,  // reported, not latched: assistance holds (DESIGN.md section 5)
+  kConsoleLost = 44,      // reported, not latched: assistance holds (DESIGN.md section 5)
+  kInputOutOfRange = 45,  // finite but beyond what the sensors can report (corrupt data)
   // 96+: limits active (not faults).
   kLimitTorque = 96,     // output.torque_limit
   kLimitSlew = 97,       // output.slew_limit
@@ -98,6 +99,8 @@ constexpr std::string_view ToString(Fault f) {
       return "sensor stuck";
     case Fault::kConsoleLost:
       return "console lost";
+    case Fault::kInputOutOfRange:
+      return "sensor value out of range";
     case Fault::kLimitTorque:
       return "torque limit active";
     case Fault::kLimitSlew:
