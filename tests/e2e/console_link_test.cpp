@@ -124,7 +124,8 @@ TEST(ConsoleOverLink, SimulatedDaemonsBiologicalMomentReachesTheTraces) {
   ASSERT_TRUE(r.found);
   const auto& m = r.app->model();
   ASSERT_TRUE(r.RunUntil([&] { return m.device.state == ui::DeviceState::kIdle; }, 5.0));
-  EXPECT_TRUE(m.device.sim_truth) << "the daemon runs --sim";
+  // The telemetry reader can match after the status one: wait for the first samples.
+  EXPECT_TRUE(r.RunUntil([&] { return m.device.sim_truth; }, 5.0)) << "the daemon runs --sim";
   r.Do(in::StartAssistance{});
   r.Do(in::SetLoaTarget{0.5, 1.0});
   // Walking (after the scenario's 5 s of standing) at a level: the two moments part.

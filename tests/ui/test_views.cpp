@@ -263,19 +263,26 @@ TEST(Traces, SimulatedMomentPlotOnlyWhileTheTelemetryCarriesTheTruth) {
   const auto plots = TracePlots(m, vs);
   ASSERT_TRUE(HasPlot(plots, "##simmoment"));
   for (const auto& p : plots) {
-    if (p.id != "##simmoment") continue;
-    EXPECT_NE(p.title.find("Simulated"), std::string::npos) << p.title;
-    // 6 v x v against 10 v x v: the biological positive work is 40 % less.
-    EXPECT_NE(p.title.find("-40 %"), std::string::npos) << p.title;
-    ASSERT_EQ(p.labels.size(), 4u);
-    EXPECT_NE(p.labels[2].find("bio"), std::string::npos);
-    EXPECT_NE(p.labels[2].find("exo"), std::string::npos);
+    if (p.id == "##power") {
+      // 6 v x v against 10 v x v: the biological positive work is 40 % less.
+      EXPECT_NE(p.title.find("simulated bio W+ -40 %"), std::string::npos) << p.title;
+    } else if (p.id == "##simmoment") {
+      EXPECT_NE(p.title.find("Simulated"), std::string::npos) << p.title;
+      ASSERT_EQ(p.labels.size(), 4u);
+      EXPECT_NE(p.labels[2].find("bio"), std::string::npos);
+      EXPECT_NE(p.labels[2].find("exo"), std::string::npos);
+    }
   }
   for (int f = 0; f < 3; ++f) ui.Frame(m, vs);  // drawn without an assert
 
   AddSimTruth(&m, 25.0, 1.0, false);  // a device without truth (hardware) takes over
   EXPECT_FALSE(m.device.sim_truth);
   EXPECT_FALSE(HasPlot(TracePlots(m, vs), "##simmoment"));
+  for (const auto& p : TracePlots(m, vs)) {
+    if (p.id == "##power") {
+      EXPECT_EQ(p.title, "Exo power [W]");
+    }
+  }
 }
 
 TEST(Traces, SimPositiveWorkIntegratesOnlyPositivePowerAndSkipsMissingTruth) {

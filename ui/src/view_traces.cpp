@@ -72,34 +72,38 @@ std::vector<PlotDef> BuildPlots(const ConsoleModel& m, const ViewState& vs) {
                -5,
                5,
                false});
+  // Issue 4: the in-silico energetics, live. Only the simulator knows the participant's
+  // moment, so this is labelled simulated and never drawn for hardware: the power plot's
+  // title adds the change of biological positive work (W+) over the window in view, and
+  // a plot of the moments follows (one legend entry each: the panel is narrow).
+  std::string power_title = "Exo power [W]";
+  if (m.device.sim_truth) {
+    const double right = WindowRight(m, vs);
+    const double r =
+        ComputeSimPositiveWork(m.traces, right - vs.traces_window_s, right).reduction();
+    if (std::isfinite(r)) {
+      char t[64];
+      std::snprintf(t, sizeof t, ", simulated bio W+ %+.0f %%", -100.0 * r);
+      power_title += t;
+    }
+  }
   p.push_back({"##power",
-               "Exo power [W]",
+               power_title,
                {{Channel::kPowLeft, 1.0, color::kLeft, "left", 1.0f},
                 {Channel::kPowRight, 1.0, color::kRight, "right", 1.0f}},
                -10,
                10,
                false});
-  if (m.device.sim_truth) {
-    // Issue 4: the in-silico energetics, live. Only the simulator knows the participant's
-    // moment, so the plot is labelled simulated and never drawn for hardware.
-    const double right = WindowRight(m, vs);
-    const SimPositiveWork w = ComputeSimPositiveWork(m.traces, right - vs.traces_window_s, right);
-    char t[96];
-    const double r = w.reduction();
-    if (std::isfinite(r))
-      std::snprintf(t, sizeof t, "Simulated hip moment [N·m]: bio +work %+.0f %%", -100.0 * r);
-    else
-      std::snprintf(t, sizeof t, "Simulated hip moment [N·m]");
+  if (m.device.sim_truth)
     p.push_back({"##simmoment",
-                 t,
-                 {{Channel::kNormLeft, 1.0, color::kLeftMeasured, "L norm", 1.0f},
-                  {Channel::kNormRight, 1.0, color::kRightMeasured, "R norm", 1.0f},
-                  {Channel::kBioLeft, 1.0, color::kLeft, "L bio = norm \xE2\x88\x92 exo", 1.5f},
-                  {Channel::kBioRight, 1.0, color::kRight, "R bio", 1.5f}},
+                 "Simulated hip moment [N·m]",
+                 {{Channel::kNormLeft, 1.0, color::kLeftMeasured, "norm", 1.0f},
+                  {Channel::kNormRight, 1.0, color::kRightMeasured, "", 1.0f},
+                  {Channel::kBioLeft, 1.0, color::kLeft, "bio=norm\xE2\x88\x92" "exo", 1.5f},
+                  {Channel::kBioRight, 1.0, color::kRight, "", 1.5f}},
                  -20,
                  20,
                  false});
-  }
   if (vs.show_context)
     p.push_back({"##context",
                  "Context [0-1]",
