@@ -160,6 +160,33 @@ TEST(DeviceRuntime, AssistsAfterStartWithTheLawsTorqueAndTheMountingSigns) {
   EXPECT_NEAR(tr.exo_torque_Nm[1], rig.frames.back().torque_Nm[1], 1.5);
 }
 
+// Issue 4: each tick's telemetry record carries the simulated world's moments of that
+// tick (after its Advance), so the link can send them: the normative moment and the
+// biological one, normative - the torque the motors delivered.
+TEST(DeviceRuntime, SimTelemetryCarriesTheWorldsMomentsOfItsTick) {
+  Rig rig(kWalk);
+  rig.Assist(0.3, 4.0);
+  TelemetryRecord rec;
+  double max_exo_Nm = 0.0;
+  for (int k = 0; k < 250; ++k) {
+    while (rig.rt->telemetry().TryPop(&rec)) {
+    }
+    rig.Tick();
+    ASSERT_TRUE(rig.rt->telemetry().TryPop(&rec));
+    const SimTruth tr = rig.world->truth();  // as of this tick's Advance
+    ASSERT_TRUE(rec.sim.present);
+    for (std::size_t s = 0; s < 2; ++s) {
+      EXPECT_EQ(rec.sim.normative_moment_Nm[s], tr.normative_moment_Nm[s]) << "side " << s;
+      EXPECT_EQ(rec.sim.bio_moment_Nm[s], tr.bio_moment_Nm[s]) << "side " << s;
+      EXPECT_NEAR(rec.sim.bio_moment_Nm[s], tr.normative_moment_Nm[s] - tr.exo_torque_Nm[s], 1e-9);
+      max_exo_Nm = std::max(max_exo_Nm, std::abs(tr.exo_torque_Nm[s]));
+    }
+  }
+  EXPECT_GT(max_exo_Nm, 2.0) << "assisting: the biological moment is not the normative one";
+  EXPECT_FALSE(TelemetryRecord{}.sim.present) << "hardware: no truth";
+  EXPECT_TRUE(std::isnan(TelemetryRecord{}.sim.bio_moment_Nm[0]));
+}
+
 // One fault and its reaction, checked on the frames.
 struct FaultCase {
   const char* name;
