@@ -99,7 +99,7 @@ std::vector<PlotDef> BuildPlots(const ConsoleModel& m, const ViewState& vs) {
                  "Simulated hip moment [N·m]",
                  {{Channel::kNormLeft, 1.0, color::kLeftMeasured, "norm", 1.0f},
                   {Channel::kNormRight, 1.0, color::kRightMeasured, "", 1.0f},
-                  {Channel::kBioLeft, 1.0, color::kLeft, "bio=norm\xE2\x88\x92" "exo", 1.5f},
+                  {Channel::kBioLeft, 1.0, color::kLeft, "bio=norm\u2212exo", 1.5f},
                   {Channel::kBioRight, 1.0, color::kRight, "", 1.5f}},
                  -20,
                  20,
