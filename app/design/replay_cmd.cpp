@@ -174,6 +174,9 @@ int RunSingle(const Args& a, const rp::InputLog& log, const ctl::ParamSet& param
   std::size_t first_diff_row = log.rows;
   std::size_t fault_row = log.rows;
   ctl::Fault first_fault = ctl::Fault::kNone;  // the law's may be cleared by the end
+  const bool recorded_limit = log.has_recorded_limit();
+  std::size_t first_limit_row = log.rows;
+  double limit_want = 0.0, limit_got = 0.0;
   RunAndWrite(replay, log, w, format, a.threads,
               [&](std::size_t i, const ctl::ControllerOutput& o) {
                 if (o.fault != ctl::Fault::kNone && fault_row == log.rows) {
@@ -189,6 +192,12 @@ int RunSingle(const Args& a, const rp::InputLog& log, const ctl::ParamSet& param
                       max_diff_Nm = std::max(max_diff_Nm, std::abs(got - want));
                     }
                   }
+                }
+                if (recorded_limit && first_limit_row == log.rows &&
+                    static_cast<double>(o.limit) != log.recorded_limit[i]) {
+                  first_limit_row = i;
+                  limit_want = log.recorded_limit[i];
+                  limit_got = static_cast<double>(o.limit);
                 }
               });
   w.Close();
@@ -215,6 +224,17 @@ int RunSingle(const Args& a, const rp::InputLog& log, const ctl::ParamSet& param
   } else if (a.check_recorded) {
     std::fprintf(stderr, "replay: --check-recorded: the log has no tau_cmd_l_Nm/tau_cmd_r_Nm\n");
     rc = 2;
+  }
+  if (recorded_limit) {
+    if (first_limit_row == log.rows) {
+      std::fprintf(stderr, "replay: the recorded limit codes are reproduced\n");
+    } else {
+      std::fprintf(stderr,
+                   "replay: the recorded limit code differs from the replay's from line %zu on "
+                   "(recorded %g, replayed %g)\n",
+                   log.line_of(first_limit_row), limit_want, limit_got);
+      if (a.check_recorded && rc == 0) rc = 1;
+    }
   }
 
   if (a.timing) {
@@ -381,7 +401,8 @@ int RunReplay(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1000.0));
   app.add_flag("--check-recorded", a.check_recorded,
-               "fail (exit 1) unless the log's tau_cmd_*_Nm are reproduced bit-for-bit");
+               "fail (exit 1) unless the log's tau_cmd_*_Nm are reproduced bit-for-bit (and its "
+               "limit codes, when it has a limit column)");
   app.add_option("--decimals", a.decimals,
                  "write numbers rounded to N decimals (faster, smaller) instead of the shortest "
                  "form that reads back to the same double")

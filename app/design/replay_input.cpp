@@ -103,6 +103,9 @@ void Bind(ColumnSpec& c, InputLog& log) {
   } else if (n == col::kLoaRate) {
     c.kind = Kind::kLoaRate;
     c.f64 = &log.loa_rate_per_s;
+  } else if (n == col::kLimit) {
+    c.kind = Kind::kRecorded;
+    c.f64 = &log.recorded_limit;
   } else if (n == col::kParamVersion) {
     c.kind = Kind::kVersion;
     c.f64 = &log.param_version;

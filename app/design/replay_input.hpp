@@ -62,6 +62,7 @@ struct InputLog {
   Column<std::uint8_t> torso_valid;
   Column<std::uint8_t> estop;
   std::array<Column<double>, 2> recorded_tau_cmd_Nm;
+  Column<double> recorded_limit;  // the law's limit code (col::kLimit); empty when absent
   // The level-of-assistance request in effect at each tick (both or neither).
   Column<double> loa_target;
   Column<double> loa_rate_per_s;
@@ -80,6 +81,7 @@ struct InputLog {
   bool has_recorded_torque() const {
     return !recorded_tau_cmd_Nm[0].empty() && !recorded_tau_cmd_Nm[1].empty();
   }
+  bool has_recorded_limit() const { return !recorded_limit.empty(); }
   bool has_loa() const { return !loa_target.empty(); }
   bool has_param_version() const { return !param_version.empty(); }
   bool has_mass() const { return !mass_kg.empty(); }

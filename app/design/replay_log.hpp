@@ -52,8 +52,13 @@ inline constexpr std::string_view kTorsoValid = "torso_valid";
 inline constexpr std::string_view kEstop = "estop";
 // Optional, written by the daemon: the torque it commanded (compared, never used as input).
 inline constexpr std::array<std::string_view, 2> kTauCmd = {"tau_cmd_l_Nm", "tau_cmd_r_Nm"};
+// Optional, written by the daemon: the law's limit code on the tick (ControllerOutput::
+// limit, controller/fault.hpp: 0 none, 96-99), compared like tau_cmd, never used as input.
+// The firmware profile's clip (100) is the runtime's, outside the law: not in it.
+inline constexpr std::string_view kLimit = "limit";
 // Optional, together, written by the daemon: the level-of-assistance request in effect at
-// the tick boundary (target, unitless in [0, 1]; ramp rate [1/s], > 0). The replay calls
+// the tick boundary (target, unitless in [0, 1]; ramp rate [1/s], > 0, as asked: the law
+// clamps it to output.loa_rate_max, and reports kLimitLoaRate while it ramps). The replay calls
 // RequestLoa(target, rate) before a row whose pair differs from the row before (and before
 // row 0), so a level changed during a session replays bit for bit.
 inline constexpr std::string_view kLoaTarget = "loa_target";
@@ -98,7 +103,7 @@ struct LawEvents {
 // The columns the daemon records, in this order (each addition after the earlier ones, so
 // scripts that count columns of older logs still find them). No hip_vel_* or
 // heel_strike_*: on the device the law differentiates and the detector runs.
-inline constexpr std::array<std::string_view, 22> kRecordColumns = {
+inline constexpr std::array<std::string_view, 23> kRecordColumns = {
     col::kTime,           col::kDt,
     col::kThigh[0],       col::kThigh[1],
     col::kTorso,          col::kAccelNormal[0],
@@ -109,11 +114,13 @@ inline constexpr std::array<std::string_view, 22> kRecordColumns = {
     col::kLoaTarget,      col::kLoaRate,
     col::kParamVersion,   col::kMass,
     col::kLawReset,       col::kFaultClear,
-    col::kFaultRaised,    col::kRampFrozen};
+    col::kFaultRaised,    col::kRampFrozen,
+    col::kLimit};
 
 // Upper bound of one formatted row: 13 doubles of at most 24 characters, a version of at
-// most 20 digits, a fault number of at most 5, 7 flags, 21 commas and a newline.
-inline constexpr std::size_t kMaxRecordRowChars = 13 * 24 + 20 + 5 + 7 + 21 + 1;
+// most 20 digits, a fault and a limit number of at most 5 each, 7 flags, 22 commas and a
+// newline.
+inline constexpr std::size_t kMaxRecordRowChars = 13 * 24 + 20 + 2 * 5 + 7 + 22 + 1;
 
 // The sidecar of a log: the log's path with ".params.jsonl" appended.
 inline constexpr std::string_view kParamsSidecarSuffix = ".params.jsonl";
@@ -139,7 +146,8 @@ inline std::size_t FormatRecordHeader(double rate_hz, char* buf, std::size_t cap
 }
 
 // Formats one tick: the inputs the law got, the dt it was called with, the LoA request in
-// effect before the tick, what else it was given (events), and the torques it commanded.
+// effect before the tick, what else it was given (events), and the torques it commanded
+// with the limit code it reported.
 // time_s is in.t_us in seconds (any epoch; the replay only uses differences). Returns the
 // row length (with its newline), or 0 if cap < kMaxRecordRowChars.
 // @note real-time safe.
@@ -190,6 +198,7 @@ inline std::size_t FormatRecordRow(const controller::ControllerInput& in, double
   flag(events.fault_clear);
   integer(static_cast<std::uint64_t>(events.fault_raised));
   flag(events.ramp_frozen);
+  integer(static_cast<std::uint64_t>(out.limit));
   p[-1] = '\n';
   return static_cast<std::size_t>(p - buf);
 }

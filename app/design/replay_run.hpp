@@ -21,8 +21,8 @@
 //    (Reset), fault_raised (RaiseFault), ramp_frozen (FreezeRamp), fault_clear
 //    (ClearFault), mass_kg (SetBodyMass where it changes; row 0's replaces
 //    RunOptions::mass_kg), a parameter change of RunOptions::param_changes (at once or
-//    through the daemon's cross-fade, param_crossfade.hpp, stepped every tick), then the
-//    level request.
+//    through the daemon's cross-fade, param_crossfade.hpp), the level request, then the
+//    cross-fade's step (every tick).
 //
 // Setup (constructors) may allocate and throw std::invalid_argument; Step does neither.
 #pragma once
@@ -93,13 +93,15 @@ class Replay {
         fade_.ApplyAtOnce(*c.params, &controller_);
       }
     }
-    fade_.Step(dt_s, &controller_);
     // The log's LoA request, applied at the tick boundary when it changes (the daemon
-    // also supervises before it applies commands, so a fault raised above refuses it).
+    // also supervises before it applies commands, so a fault raised above refuses it),
+    // before the cross-fade's step as the daemon does: the law clamps the rate to the
+    // blend the daemon's law had when asked (and reports limit 98 while it ramps).
     if (!g.loa_target.empty() && (i == 0 || g.loa_target[i] != g.loa_target[i - 1] ||
                                   g.loa_rate_per_s[i] != g.loa_rate_per_s[i - 1])) {
       controller_.RequestLoa(g.loa_target[i], g.loa_rate_per_s[i]);
     }
+    fade_.Step(dt_s, &controller_);
     out_ = controller_.Tick(in_, dt_s);
     return out_;
   }

@@ -569,6 +569,68 @@ TEST(Daemon, RecordedInputsReplayBitForBitThroughParameterChangesStopsAndClears)
   std::filesystem::remove_all(dir);
 }
 
+// A level request the law clamps itself: `loa 0.3 0.1` kept for Start (0.1 /s, the
+// maximum of the set in use), then a set with output.loa_rate_max 0.05 applied at once
+// while ready, then Start: the law ramps at 0.05 /s and reports limit 98 (kLimitLoaRate)
+// while it does; later a faster set (0.2 /s) fades in while assisting and `loa 0.5 0.2`
+// comes during the fade. The log records the rate as asked and the law's limit code on
+// every tick; the replay's limit column equals it row by row, as its torques do.
+TEST(Daemon, RecordedInputsReplayTheLimitCodeOfALevelRequestTheLawClamped) {
+  const std::string dir = TempDir();
+  Write(dir + "/sc.txt", "seed 3\nstand 1\nwalk natural 12\n");
+  const std::string def = std::string(EXOTUNE_SOURCE_DIR) + "/assets/profiles/default.json";
+  auto doc = ReadJson(def);
+  doc["params"]["output.loa_rate_max"] = 0.05;
+  Write(dir + "/slow.json", doc.dump(2));
+  doc["params"]["output.loa_rate_max"] = 0.2;
+  Write(dir + "/fast.json", doc.dump(2));
+
+  const int rc = RunWithCommands(
+      dir,
+      {"--sim", "--scenario", dir + "/sc.txt", "--duration", "9", "--commands", "--record-inputs",
+       dir + "/log.csv", "--stats-json", dir + "/stats.json", "--overrun-fault-ms", "500"},
+      {{1000, "loa 0.3 0.1"},
+       {300, "params " + dir + "/slow.json"},
+       {1200, "start"},
+       {3000, "params " + dir + "/fast.json"},
+       {200, "loa 0.5 0.2"}});
+  ASSERT_EQ(rc, 0) << ReadAll(dir + "/cmd.err");
+  const std::string replies = ReadAll(dir + "/cmd.out");
+  ASSERT_EQ(Count(replies, "params: accepted"), 2u) << replies;
+  ASSERT_EQ(Count(replies, "start: accepted (reason 0: assisting)"), 1u) << replies;
+
+  const LogTable t = ReadLogTable(dir + "/log.csv");
+  const std::size_t c_limit = t.Col("limit"), c_rate = t.Col("loa_rate_per_s");
+  ASSERT_LT(c_limit, t.names.size()) << "the log has the law's limit code";
+  ASSERT_LT(c_rate, t.names.size());
+  std::size_t clamped = 0;
+  bool asked = false;
+  for (const auto& r : t.rows) {
+    ASSERT_EQ(r.size(), t.names.size());
+    clamped += r[c_limit] == "98";
+    asked = asked || r[c_rate] == "0.1";  // the Start's rate as asked, above the law's 0.05
+  }
+  EXPECT_GT(clamped, 250u) << "the law clamped the Start's rate for seconds";
+  EXPECT_TRUE(asked);
+
+  const auto rep = ReplayWholeLog(dir);
+  EXPECT_EQ(rep.status, 0) << rep.err;
+  EXPECT_NE(rep.err.find("tau_cmd_*_Nm are reproduced bit-for-bit"), std::string::npos) << rep.err;
+  EXPECT_NE(rep.err.find("the recorded limit codes are reproduced"), std::string::npos) << rep.err;
+  // The output's limit column, row by row.
+  const LogTable out = ReadLogTable(dir + "/out.csv");
+  const std::size_t o_limit = out.Col("limit");
+  ASSERT_LT(o_limit, out.names.size());
+  ASSERT_EQ(out.rows.size(), t.rows.size());
+  std::size_t same98 = 0;
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    ASSERT_EQ(out.rows[i][o_limit], t.rows[i][c_limit]) << "row " << i;
+    same98 += out.rows[i][o_limit] == "98";
+  }
+  EXPECT_EQ(same98, clamped);
+  std::filesystem::remove_all(dir);
+}
+
 // Issue 8: a device fault (the right motor's replies lost: fault 41, raised into the law
 // by the runtime's supervision, the motors out of motor mode) and its clear (re-activation,
 // then Start) are in the log, so the replay follows the fault ramp and the restart.

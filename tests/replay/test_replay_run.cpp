@@ -469,6 +469,99 @@ TEST(ReplayRun, ALogWithParameterChangesStopsAndFaultsReplaysBitForBit) {
   EXPECT_EQ(replay_all(no_freeze, &schedule.changes), 4300u);
 }
 
+// A level request the law clamps itself (limit 98 while its ramp runs): the daemon
+// asks at the rate it allows (output.loa_rate_max of the set it applied), but the law's
+// own maximum is lower, after a slower set applied at once, or while a cross-fade to a
+// faster set is under way. The log carries the rate as asked and the law's limit code;
+// the replay asks the same, before the tick's cross-fade step as the daemon does, so its
+// law clamps the same: every limit code and torque is reproduced.
+TEST(ReplayRun, ALevelRequestTheLawClampedReplaysItsLimitCode) {
+  const ctl::ParamSet p1 = kDefaults;  // output.loa_rate_max 0.1 /s
+  ctl::ParamSet slow = p1, fast = p1;
+  slow[ParamId::kOutLoaRateMax] = 0.05;
+  fast[ParamId::kOutLoaRateMax] = 0.2;
+
+  ctl::Controller law(250.0, p1);
+  ParamCrossfade fade(p1);
+  std::uint64_t version = 1;
+  double asked_rate = 0.0;  // the rate of the last accepted request, as the daemon asked
+  auto request = [&](double target, double rate) {
+    if (!law.RequestLoa(target, rate).refused) asked_rate = rate;
+  };
+  char buf[kMaxParamRecordChars];
+  std::string sets(buf, FormatParamRecord(1, -1.0, 0.0, p1, buf, sizeof buf));
+  std::string text(buf, FormatRecordHeader(250.0, buf, sizeof buf));
+  std::uint64_t t_us = 2'000'000;
+  const int kTicks = 1500;
+  std::vector<ctl::Fault> limits;
+  for (int k = 0; k < kTicks; ++k) {
+    t_us += 4000;
+    const double dt_s = 0.004;
+    const double t = static_cast<double>(k) * dt_s;
+    ctl::ControllerInput in;
+    in.t_us = t_us;
+    const double ph = std::fmod(t, 1.1) / 1.1;
+    for (std::size_t s = 0; s < 2; ++s) {
+      auto& th = in.thigh[s];
+      th.angle_rad = 0.15 + 0.4 * std::sin(6.283185307179586 * (ph + 0.5 * static_cast<double>(s)));
+      th.accel_normal_mps2 = std::fmod(ph + 0.5 * static_cast<double>(s), 1.0) < 0.02 ? 25.0 : 0.3;
+      th.valid = true;
+      th.t_sample_us = t_us;
+    }
+    in.torso.angle_rad = 0.08;
+    in.torso.accel_vertical_mps2 = 9.81 + (ph < 0.02 ? 4.0 : 0.0);
+    in.torso.valid = true;
+    in.torso.t_sample_us = t_us;
+    // One command a tick, then the fade's step, as the daemon does.
+    if (k == 5 || k == 600) {
+      const bool at_once = k == 5;  // while ready; the second while assisting
+      const ctl::ParamSet& p = at_once ? slow : fast;
+      if (at_once) {
+        fade.ApplyAtOnce(p, &law);
+      } else {
+        fade.Begin(p, 0.5);
+      }
+      ++version;
+      sets.append(buf, FormatParamRecord(version, static_cast<double>(t_us) * 1e-6,
+                                         at_once ? 0.0 : 0.5, p, buf, sizeof buf));
+    }
+    if (k == 10) request(0.1, p1[ParamId::kOutLoaRateMax]);     // Start, the level kept before
+    if (k == 650) request(0.4, fast[ParamId::kOutLoaRateMax]);  // mid-fade: above the blend's
+    fade.Step(dt_s, &law);
+    LawEvents ev;
+    ev.param_version = version;
+    const LoaRequest loa{law.loa_target(), law.loa_rate_per_s() > 0.0
+                                               ? asked_rate
+                                               : law.params()[ParamId::kOutLoaRateMax]};
+    const auto out = law.Tick(in, dt_s);
+    limits.push_back(out.limit);
+    const std::size_t n = FormatRecordRow(in, dt_s, loa, ev, out, buf, sizeof buf);
+    ASSERT_GT(n, 0u);
+    text.append(buf, n);
+  }
+  // The law clamped both requests: 98 while each ramp ran (no torque limit at 0.1-0.4).
+  EXPECT_EQ(limits[11], ctl::Fault::kLimitLoaRate);
+  EXPECT_EQ(limits[651], ctl::Fault::kLimitLoaRate);
+  EXPECT_GT(std::count(limits.begin(), limits.end(), ctl::Fault::kLimitLoaRate), 800);
+
+  const auto log = ParseInputLog(text, "recorded.csv", {});
+  ASSERT_EQ(log.rows, static_cast<std::size_t>(kTicks));
+  ASSERT_TRUE(log.has_recorded_limit());
+  const auto recorded = ParseRecordedParams(sets, "recorded.csv.params.jsonl");
+  const auto schedule = ResolveParamSchedule(log, recorded);
+  ASSERT_EQ(schedule.changes.size(), 2u);
+  RunOptions o = Options(70.0, 1.0);
+  o.param_changes = &schedule.changes;
+  Replay replay(log, p1, o);
+  for (std::size_t i = 0; i < log.rows; ++i) {
+    const auto& r = replay.Step(i);
+    ASSERT_EQ(static_cast<double>(r.limit), log.recorded_limit[i]) << "row " << i;
+    ASSERT_EQ(r.limit, limits[i]) << "row " << i;
+    ASSERT_EQ(r.side[0].tau_cmd_Nm, log.recorded_tau_cmd_Nm[0][i]) << "row " << i;
+    ASSERT_EQ(r.side[1].tau_cmd_Nm, log.recorded_tau_cmd_Nm[1][i]) << "row " << i;
+  }
+}
+
 // The output rows' text is the same with the row cache (a number repeated from the row
 // before, or equal to its related column's in the same row, is copied) as without it,
 // exactly, in both number formats. The rows below take both copy paths: tau_cmd equals

@@ -448,6 +448,12 @@ bool DeviceRuntime::CauseActive(std::string_view* why, std::uint64_t now_us) con
   return false;
 }
 
+controller::LoaRequestResult DeviceRuntime::RequestLoa(double target, double rate_per_s) noexcept {
+  const auto r = law_.RequestLoa(target, rate_per_s);
+  if (!r.refused) loa_asked_rate_ = rate_per_s;
+  return r;
+}
+
 CommandResult DeviceRuntime::Apply(const Command& c, std::uint64_t now_us) noexcept {
   const bool assisting = state_ == RunState::kAssisting || state_ == RunState::kStopping;
   const bool ending = shutdown_.load(std::memory_order_acquire) ||
@@ -460,7 +466,7 @@ CommandResult DeviceRuntime::Apply(const Command& c, std::uint64_t now_us) noexc
         return Refuse(Reason::kFaultLatched, "a fault is latched: clear it first");
       if (state_ != RunState::kReady)
         return Refuse(Reason::kNotReady, "not ready (motors or IMUs still starting)");
-      const auto r = law_.RequestLoa(pending_loa_, pending_rate_);
+      const auto r = RequestLoa(pending_loa_, pending_rate_);
       state_ = RunState::kAssisting;
       state_since_us_ = now_us;
       stop_gain_ = 1.0;
@@ -472,7 +478,7 @@ CommandResult DeviceRuntime::Apply(const Command& c, std::uint64_t now_us) noexc
     }
     case Command::Kind::kStop: {
       if (state_ != RunState::kAssisting) return Ok("not assisting");
-      law_.RequestLoa(0.0, params_target_[ParamId::kOutLoaRateMax]);
+      RequestLoa(0.0, params_target_[ParamId::kOutLoaRateMax]);
       state_ = RunState::kStopping;
       state_since_us_ = now_us;
       return Ok("stopping: torque ramps to zero");
@@ -540,7 +546,7 @@ CommandResult DeviceRuntime::Apply(const Command& c, std::uint64_t now_us) noexc
       const double r = std::min(rate, params_target_[ParamId::kOutLoaRateMax]);
       CommandResult res = Ok();
       if (state_ == RunState::kAssisting) {
-        const auto lr = law_.RequestLoa(t, r);
+        const auto lr = RequestLoa(t, r);
         if (lr.refused) return Refuse(Reason::kFaultLatched, "refused by the law");
         res.loa_target = lr.target;
         res.loa_rate_per_s = lr.rate_per_s;
@@ -739,12 +745,15 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
   in.estop = estop;
   controller::ControllerOutput out{};
   const bool law_runs = law_started_ && LawRunsIn(state_);
-  // The request the law ticks with, for the record. Before any request the rate is 0:
-  // recorded as 0 at output.loa_rate_max, which a replay requests to the same effect (a
-  // level of 0 needs no ramp, and the next request sets both).
+  // The request the law ticks with, for the record, its rate as asked (before the law's
+  // clamp to its output.loa_rate_max): a replay asks the same at the same point, before
+  // this tick's cross-fade step, so its law clamps it as this one did (limit 98). Before
+  // any request the rate is 0: recorded as 0 at output.loa_rate_max, which a replay
+  // requests to the same effect (a level of 0 needs no ramp, and the next request sets
+  // both).
   const double rec_loa_target = law_.loa_target();
   const double rec_loa_rate =
-      law_.loa_rate_per_s() > 0.0 ? law_.loa_rate_per_s() : law_.params()[ParamId::kOutLoaRateMax];
+      law_.loa_rate_per_s() > 0.0 ? loa_asked_rate_ : law_.params()[ParamId::kOutLoaRateMax];
   const double rec_mass_kg = law_.body_mass_kg();
   // The law calls since the last recorded row belong to this one; those after this
   // tick's Tick (a Stop's Reset, a non-finite output's fault) to the next.
@@ -834,7 +843,7 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
   if (shutting) {
     switch (state_) {
       case RunState::kAssisting:
-        law_.RequestLoa(0.0, params_target_[ParamId::kOutLoaRateMax]);
+        RequestLoa(0.0, params_target_[ParamId::kOutLoaRateMax]);
         state_ = RunState::kStopping;
         state_since_us_ = now_us;
         break;
@@ -890,6 +899,7 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
     row.input = in;
     row.dt_s = dt;
     row.tau_cmd_Nm = {out.side[0].tau_cmd_Nm, out.side[1].tau_cmd_Nm};
+    row.limit = out.limit;
     row.loa_target = rec_loa_target;
     row.loa_rate_per_s = rec_loa_rate;
     row.params_version = params_version_;

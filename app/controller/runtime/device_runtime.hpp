@@ -192,7 +192,9 @@ struct RecordRow {
   controller::ControllerInput input{};
   double dt_s = 0.0;
   std::array<double, 2> tau_cmd_Nm{};
-  // The law's level-of-assistance request when the tick began (app/design/REPLAY.md).
+  Fault limit = Fault::kNone;  // the law's (ControllerOutput::limit; not the profile's 100)
+  // The law's level-of-assistance request when the tick began (app/design/REPLAY.md),
+  // the rate as the runtime asked for it (the law may have clamped it).
   double loa_target = 0.0, loa_rate_per_s = 0.0;
   // What else the law saw at this tick boundary (app/design/replay_log.hpp, LawEvents):
   // the parameter version it runs (or fades to), its body mass, a Reset (the end of a
@@ -377,6 +379,8 @@ class DeviceRuntime {
   void Supervise(std::uint64_t now_us, const TickTiming& timing) noexcept;
   // Latches f in the law (into_law) and in the runtime's fault list.
   void Raise(Fault f, bool into_law = true) noexcept;
+  // law_.RequestLoa, remembering the rate asked for (the recorded loa_rate_per_s).
+  controller::LoaRequestResult RequestLoa(double target, double rate_per_s) noexcept;
   void BreakReplay() noexcept;
   bool CauseActive(std::string_view* why, std::uint64_t now_us) const noexcept;
   void BuildInput(std::uint64_t now_us, const std::array<int, 3>& fresh,
@@ -421,6 +425,10 @@ class DeviceRuntime {
   std::uint32_t raised_mask_[4] = {0, 0, 0, 0};  // faults raised since the last clear
   double pending_loa_ = 0.0, pending_rate_ = 0.0;
   double loa_rate_ = 0.0;
+  // The rate of the last request the law accepted, as asked: the law clamps it to its own
+  // output.loa_rate_max (then limit 98 while the ramp runs), so the log records it
+  // unclamped and a replay's request is clamped the same way (app/design/REPLAY.md).
+  double loa_asked_rate_ = 0.0;
   ParamSet params_target_;
   std::uint64_t params_version_;
   replay::ParamCrossfade fade_;  // the law's set, and the fade to params_target_

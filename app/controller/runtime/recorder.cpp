@@ -63,6 +63,7 @@ void InputRecorder::Drain() {
   while (queue_->TryPop(&row)) {
     o.side[0].tau_cmd_Nm = row.tau_cmd_Nm[0];
     o.side[1].tau_cmd_Nm = row.tau_cmd_Nm[1];
+    o.limit = row.limit;
     replay::LawEvents ev;
     ev.param_version = row.params_version;
     ev.mass_kg = row.mass_kg;
