@@ -51,15 +51,6 @@ std::string Quote(std::string_view s) {
   return q;
 }
 
-[[noreturn]] void Fail(std::string_view name, std::size_t line, const std::string& column,
-                       const std::string& what) {
-  std::string msg(name);
-  if (line > 0) msg += " line " + std::to_string(line);
-  if (!column.empty()) msg += ", column '" + column + "'";
-  msg += ": " + what;
-  throw InputError(msg, line, column);
-}
-
 std::string_view Trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
   while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
@@ -162,7 +153,7 @@ InputLog ParseInputLog(std::string_view text, std::string_view name, const ReadO
   std::string_view header;
   double declared_rate_hz = 0.0;
   for (;;) {
-    if (!next_line(&header)) Fail(name, 0, "", "empty file: no header line");
+    if (!next_line(&header)) FailInput(name, 0, "", "empty file: no header line");
     if (!header.empty() && header.front() == '#') {
       constexpr std::string_view kRate = "# rate_hz=";
       if (header.substr(0, kRate.size()) == kRate) {
@@ -170,7 +161,7 @@ InputLog ParseInputLog(std::string_view text, std::string_view name, const ReadO
         const auto r = std::from_chars(v.data(), v.data() + v.size(), declared_rate_hz);
         if (r.ec != std::errc() || r.ptr != v.data() + v.size() || !(declared_rate_hz > 0.0) ||
             !std::isfinite(declared_rate_hz))
-          Fail(name, line, "", "bad rate in " + Quote(header));
+          FailInput(name, line, "", "bad rate in " + Quote(header));
       }
       continue;
     }
@@ -191,16 +182,16 @@ InputLog ParseInputLog(std::string_view text, std::string_view name, const ReadO
     Bind(c, log);
     for (const auto& other : cols) {
       if (other.name == c.name && c.kind != Kind::kIgnore)
-        Fail(name, header_line, c.name, "column appears twice in the header");
+        FailInput(name, header_line, c.name, "column appears twice in the header");
     }
     cols.push_back(std::move(c));
     if (comma == std::string_view::npos) break;
     start = comma + 1;
   }
   if (cols.front().kind != Kind::kTime) {
-    Fail(name, header_line, cols.front().name,
-         "the first column must be time_s (the header is: " + std::string(header.substr(0, 80)) +
-             ")");
+    FailInput(name, header_line, cols.front().name,
+              "the first column must be time_s (the header is: " +
+                  std::string(header.substr(0, 80)) + ")");
   }
   auto present = [&](std::string_view n) {
     return std::any_of(cols.begin(), cols.end(), [&](const ColumnSpec& c) { return c.name == n; });
@@ -218,14 +209,15 @@ InputLog ParseInputLog(std::string_view text, std::string_view name, const ReadO
         why +=
             " (the heel-strike detector needs it unless both heel_strike_l and heel_strike_r "
             "are given)";
-      Fail(name, header_line, std::string(r), why);
+      FailInput(name, header_line, std::string(r), why);
     }
   }
   if (present(col::kLoaTarget) != present(col::kLoaRate)) {
     const std::string_view missing = present(col::kLoaTarget) ? col::kLoaRate : col::kLoaTarget;
-    Fail(name, header_line, std::string(missing),
-         "missing column: loa_target and loa_rate_per_s come together (the level-of-assistance "
-         "request)");
+    FailInput(
+        name, header_line, std::string(missing),
+        "missing column: loa_target and loa_rate_per_s come together (the level-of-assistance "
+        "request)");
   }
 
   // --- Rows ------------------------------------------------------------------------------
@@ -246,13 +238,13 @@ InputLog ParseInputLog(std::string_view text, std::string_view name, const ReadO
       if (blank_line == 0) blank_line = line;
       continue;
     }
-    if (blank_line != 0) Fail(name, blank_line, "", "blank line inside the data");
-    if (row.front() == '#') Fail(name, line, "", "comment line inside the data");
+    if (blank_line != 0) FailInput(name, blank_line, "", "blank line inside the data");
+    if (row.front() == '#') FailInput(name, line, "", "comment line inside the data");
     std::size_t start = 0;
     for (std::size_t j = 0; j < cols.size(); ++j) {
       if (start > row.size()) {
-        Fail(name, line, "",
-             std::to_string(j) + " fields, the header has " + std::to_string(cols.size()));
+        FailInput(name, line, "",
+                  std::to_string(j) + " fields, the header has " + std::to_string(cols.size()));
       }
       const char* b = row.data() + start;
       const char* e = static_cast<const char*>(std::memchr(b, ',', row.size() - start));
@@ -274,68 +266,71 @@ InputLog ParseInputLog(std::string_view text, std::string_view name, const ReadO
         const auto r = std::from_chars(p, fe, v);
         if (r.ec != std::errc() || r.ptr != fe || b == fe) {
           // Out-of-range literals (1e999) parse as errors; everything else is not a number.
-          Fail(name, line, c.name,
-               b == fe ? "empty value" : "not a number: " + Quote(std::string_view(b, fe - b)));
+          FailInput(
+              name, line, c.name,
+              b == fe ? "empty value" : "not a number: " + Quote(std::string_view(b, fe - b)));
         }
         c.f64->push_back(v);
       } else {
         const std::string_view f(b, static_cast<std::size_t>(fe - b));
-        if (f != "0" && f != "1") Fail(name, line, c.name, "must be 0 or 1, got " + Quote(f));
+        if (f != "0" && f != "1") FailInput(name, line, c.name, "must be 0 or 1, got " + Quote(f));
         if (c.u8) c.u8->push_back(f == "1" ? 1 : 0);
         if (c.i8) c.i8->push_back(f == "1" ? 1 : 0);
       }
     }
     if (start <= row.size()) {
-      Fail(name, line, "",
-           "more fields than the header's " + std::to_string(cols.size()) + " columns");
+      FailInput(name, line, "",
+                "more fields than the header's " + std::to_string(cols.size()) + " columns");
     }
     ++log.rows;
   }
   const std::size_t n = log.rows;
-  if (n < 2) Fail(name, 0, "", "a log needs at least two data rows to have a rate");
+  if (n < 2) FailInput(name, 0, "", "a log needs at least two data rows to have a rate");
 
   // --- Values: finite, unless excused ------------------------------------------------------
   for (const ColumnSpec& c : cols) {
     if (c.kind == Kind::kTime || c.kind == Kind::kStep) {
       for (std::size_t i = 0; i < n; ++i) {
         const double v = (*c.f64)[i];
-        if (!std::isfinite(v)) Fail(name, log.line_of(i), c.name, "non-finite value");
+        if (!std::isfinite(v)) FailInput(name, log.line_of(i), c.name, "non-finite value");
         if (c.kind == Kind::kStep && !(v > 0.0))
-          Fail(name, log.line_of(i), c.name, "time step must be positive, got " + FormatNumber(v));
+          FailInput(name, log.line_of(i), c.name,
+                    "time step must be positive, got " + FormatNumber(v));
       }
     }
     if (c.kind == Kind::kLoaTarget || c.kind == Kind::kLoaRate) {
       // Never excused by --nan-as-fault: a request, not a sensor value.
       for (std::size_t i = 0; i < n; ++i) {
         const double v = (*c.f64)[i];
-        if (!std::isfinite(v)) Fail(name, log.line_of(i), c.name, "non-finite value");
+        if (!std::isfinite(v)) FailInput(name, log.line_of(i), c.name, "non-finite value");
         if (c.kind == Kind::kLoaTarget && !(v >= 0.0 && v <= 1.0))
-          Fail(name, log.line_of(i), c.name,
-               "level of assistance must be in [0, 1], got " + FormatNumber(v));
+          FailInput(name, log.line_of(i), c.name,
+                    "level of assistance must be in [0, 1], got " + FormatNumber(v));
         if (c.kind == Kind::kLoaRate && !(v > 0.0))
-          Fail(name, log.line_of(i), c.name, "ramp rate must be positive, got " + FormatNumber(v));
+          FailInput(name, log.line_of(i), c.name,
+                    "ramp rate must be positive, got " + FormatNumber(v));
       }
     }
     if (c.kind == Kind::kVersion || c.kind == Kind::kMass || c.kind == Kind::kFaultCode) {
       // Never excused by --nan-as-fault: what the law was given, not a sensor value.
       for (std::size_t i = 0; i < n; ++i) {
         const double v = (*c.f64)[i];
-        if (!std::isfinite(v)) Fail(name, log.line_of(i), c.name, "non-finite value");
+        if (!std::isfinite(v)) FailInput(name, log.line_of(i), c.name, "non-finite value");
         if (c.kind == Kind::kVersion &&
             !(v >= 1.0 && v <= 9007199254740992.0 && v == std::floor(v)))
-          Fail(name, log.line_of(i), c.name,
-               "a parameter version is an integer >= 1, got " + FormatNumber(v));
+          FailInput(name, log.line_of(i), c.name,
+                    "a parameter version is an integer >= 1, got " + FormatNumber(v));
         if (c.kind == Kind::kMass && !(v > 20.0 && v < 250.0))
-          Fail(name, log.line_of(i), c.name,
-               "body mass must be in (20, 250) kg, got " + FormatNumber(v));
+          FailInput(name, log.line_of(i), c.name,
+                    "body mass must be in (20, 250) kg, got " + FormatNumber(v));
         if (c.kind == Kind::kFaultCode &&
             !(v == 0.0 || (v >= 1.0 && v < 96.0 && v == std::floor(v) &&
                            controller::IsLatching(
                                static_cast<controller::Fault>(static_cast<std::uint16_t>(v)))))) {
-          Fail(name, log.line_of(i), c.name,
-               "a raised fault is 0 or the number of a latching fault (1-95 but 44, "
-               "controller/fault.hpp), got " +
-                   FormatNumber(v));
+          FailInput(name, log.line_of(i), c.name,
+                    "a raised fault is 0 or the number of a latching fault (1-95 but 44, "
+                    "controller/fault.hpp), got " +
+                        FormatNumber(v));
         }
       }
     }
@@ -343,9 +338,9 @@ InputLog ParseInputLog(std::string_view text, std::string_view name, const ReadO
     const bool have_valid = c.valid != nullptr && !c.valid->empty();
     for (std::size_t i = 0; i < n; ++i) {
       if (std::isfinite((*c.f64)[i]) || (have_valid && (*c.valid)[i] == 0)) continue;
-      Fail(name, log.line_of(i), c.name,
-           "non-finite value " + FormatNumber((*c.f64)[i]) +
-               " (pass --nan-as-fault to replay it as the fault it would be on the device)");
+      FailInput(name, log.line_of(i), c.name,
+                "non-finite value " + FormatNumber((*c.f64)[i]) +
+                    " (pass --nan-as-fault to replay it as the fault it would be on the device)");
     }
   }
 
@@ -353,9 +348,10 @@ InputLog ParseInputLog(std::string_view text, std::string_view name, const ReadO
   const auto& t = log.time_s;
   for (std::size_t i = 1; i < n; ++i) {
     if (!(t[i] > t[i - 1])) {
-      Fail(name, log.line_of(i), std::string(col::kTime),
-           "time does not increase (" + FormatNumber(t[i]) + " s after " + FormatNumber(t[i - 1]) +
-               " s on line " + std::to_string(log.line_of(i - 1)) + ")");
+      FailInput(name, log.line_of(i), std::string(col::kTime),
+                "time does not increase (" + FormatNumber(t[i]) + " s after " +
+                    FormatNumber(t[i - 1]) + " s on line " + std::to_string(log.line_of(i - 1)) +
+                    ")");
     }
   }
   // The reference step is the median, so a gap or a change of rate is reported where it
@@ -374,7 +370,7 @@ InputLog ParseInputLog(std::string_view text, std::string_view name, const ReadO
                     "varying rate: time step %.6g s differs from the log's typical (median) "
                     "step %.6g s (%.6g Hz) by more than %.3g%%",
                     step, typical_s, 1.0 / typical_s, 100.0 * options.rate_tolerance);
-      Fail(name, log.line_of(i), std::string(col::kTime), buf);
+      FailInput(name, log.line_of(i), std::string(col::kTime), buf);
     }
   }
   const double measured_hz = 1.0 / log.mean_step_s;
@@ -383,7 +379,7 @@ InputLog ParseInputLog(std::string_view text, std::string_view name, const ReadO
       char buf[160];
       std::snprintf(buf, sizeof buf, "the time stamps' rate %.6g Hz contradicts the declared %s",
                     measured_hz, ("rate_hz=" + FormatNumber(declared_rate_hz)).c_str());
-      Fail(name, 0, std::string(col::kTime), buf);
+      FailInput(name, 0, std::string(col::kTime), buf);
     }
     log.rate_hz = declared_rate_hz;
     log.rate_declared = true;
@@ -435,6 +431,15 @@ InputLog ReadInputLog(const std::string& path, const ReadOptions& options) {
   }
   ::close(fd);
   return ParseInputLog(text, path, options);
+}
+
+void FailInput(std::string_view name, std::size_t line, const std::string& column,
+               const std::string& what) {
+  std::string msg(name);
+  if (line > 0) msg += " line " + std::to_string(line);
+  if (!column.empty()) msg += ", column '" + column + "'";
+  msg += ": " + what;
+  throw InputError(msg, line, column);
 }
 
 }  // namespace exotune::replay

@@ -31,6 +31,11 @@ class InputError : public std::runtime_error {
   std::string column_;
 };
 
+// Throws InputError with the message "NAME line L, column 'C': WHAT" (line 0 and an
+// empty column leave their parts out).
+[[noreturn]] void FailInput(std::string_view name, std::size_t line, const std::string& column,
+                            const std::string& what);
+
 struct ReadOptions {
   // false: a non-finite sensor value is an error. true: it is kept, and the replay feeds
   // it to the law as the device would (the law latches "non-finite sensor value").

@@ -11,21 +11,13 @@
 namespace exotune::replay {
 namespace {
 
-[[noreturn]] void Fail(std::string_view name, std::size_t line, const std::string& column,
-                       const std::string& what) {
-  std::string msg(name);
-  if (line > 0) msg += " line " + std::to_string(line);
-  if (!column.empty()) msg += ", column '" + column + "'";
-  msg += ": " + what;
-  throw InputError(msg, line, column);
-}
-
 double OptionalSeconds(const nlohmann::json& doc, const char* key, double absent,
                        std::string_view name, std::size_t line) {
   if (!doc.contains(key)) return absent;
   const auto& v = doc[key];
   if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0.0)
-    Fail(name, line, "", std::string("\"") + key + "\" must be a number >= 0, got " + v.dump());
+    FailInput(name, line, "",
+              std::string("\"") + key + "\" must be a number >= 0, got " + v.dump());
   return v.get<double>();
 }
 
@@ -55,21 +47,21 @@ RecordedParams ParseRecordedParams(std::string_view text, std::string_view name)
     try {
       doc = nlohmann::json::parse(s);
     } catch (const nlohmann::json::exception& e) {
-      Fail(name, line, "", std::string("not a JSON object: ") + e.what());
+      FailInput(name, line, "", std::string("not a JSON object: ") + e.what());
     }
-    if (!doc.is_object()) Fail(name, line, "", "not a JSON object");
+    if (!doc.is_object()) FailInput(name, line, "", "not a JSON object");
     RecordedSet set;
     set.line = line;
     if (!doc.contains("version") || !doc["version"].is_number_integer() ||
         doc["version"].get<std::int64_t>() < 1)
-      Fail(name, line, "",
-           "\"version\" must be an integer >= 1, got " +
-               (doc.contains("version") ? doc["version"].dump() : std::string("nothing")));
+      FailInput(name, line, "",
+                "\"version\" must be an integer >= 1, got " +
+                    (doc.contains("version") ? doc["version"].dump() : std::string("nothing")));
     set.version = doc["version"].get<std::uint64_t>();
     if (const RecordedSet* twice = out.Find(set.version)) {
-      Fail(name, line, "",
-           "version " + std::to_string(set.version) + " again (first on line " +
-               std::to_string(twice->line) + ")");
+      FailInput(name, line, "",
+                "version " + std::to_string(set.version) + " again (first on line " +
+                    std::to_string(twice->line) + ")");
     }
     set.t_s = OptionalSeconds(doc, "t_s", -1.0, name, line);
     set.crossfade_s = OptionalSeconds(doc, "crossfade_s", 0.0, name, line);
@@ -80,18 +72,18 @@ RecordedParams ParseRecordedParams(std::string_view text, std::string_view name)
       std::string why = e.what();
       constexpr std::string_view kPrefix = "parameter file: ";
       if (why.compare(0, kPrefix.size(), kPrefix) == 0) why.erase(0, kPrefix.size());
-      Fail(name, line, "", "version " + std::to_string(set.version) + ": " + why);
+      FailInput(name, line, "", "version " + std::to_string(set.version) + ": " + why);
     }
     if (!content.defaulted.empty()) {
-      Fail(name, line, "",
-           "version " + std::to_string(set.version) + " lacks " +
-               std::to_string(content.defaulted.size()) + " parameter(s) (first: '" +
-               content.defaulted.front() + "'): a recorded set is a whole set");
+      FailInput(name, line, "",
+                "version " + std::to_string(set.version) + " lacks " +
+                    std::to_string(content.defaulted.size()) + " parameter(s) (first: '" +
+                    content.defaulted.front() + "'): a recorded set is a whole set");
     }
     set.params = content.params;
     out.sets.push_back(set);
   }
-  if (out.sets.empty()) Fail(name, 0, "", "no parameter set in the file");
+  if (out.sets.empty()) FailInput(name, 0, "", "no parameter set in the file");
   return out;
 }
 
@@ -112,8 +104,8 @@ ParamSchedule ResolveParamSchedule(const InputLog& log, const RecordedParams& se
     const auto version = static_cast<std::uint64_t>(v[i]);
     current = sets.Find(version);
     if (current == nullptr) {
-      Fail(log.name, log.line_of(i), std::string(col::kParamVersion),
-           "version " + std::to_string(version) + " is not in " + sets.name);
+      FailInput(log.name, log.line_of(i), std::string(col::kParamVersion),
+                "version " + std::to_string(version) + " is not in " + sets.name);
     }
     if (i == 0) {
       out.initial = current;
