@@ -212,7 +212,6 @@ TEST(Daemon, RecordedInputsReplayBitForBit) {
   const std::string dir = TempDir();
   Write(dir + "/sc.txt",
         "seed 3\nstand 1\nwalk natural 4\nstairs up 3\nstand 1\nat 1.5 imu_dropout left 0.012\n");
-  bool proved = false;
   // One run: the whole log replays, loop stalls included (--rate-tolerance 1000 below).
   {
     const auto r = exotune::test::Run({kExe, "--sim", "--scenario", dir + "/sc.txt", "--start",
@@ -269,10 +268,53 @@ TEST(Daemon, RecordedInputsReplayBitForBit) {
          "--rate-tolerance", "1000", "--check-recorded"});
     EXPECT_EQ(rep.status, 0) << rep.err;
     EXPECT_NE(rep.err.find("reproduced"), std::string::npos) << rep.err;
-    proved = true;
   }
-  EXPECT_TRUE(proved);
   std::filesystem::remove_all(dir);
+}
+
+// Runs the daemon with --commands, writing each (delay before it [ms], command) to its
+// stdin in turn; returns its exit status (-1 if it did not exit normally). Its stdout
+// (the replies) goes to DIR/cmd.out.
+int RunWithCommands(const std::string& dir, const std::vector<std::string>& args,
+                    const std::vector<std::pair<int, std::string>>& script) {
+  int in[2];
+  if (pipe(in) != 0) return -1;
+  const pid_t pid = fork();
+  if (pid == 0) {
+    dup2(in[0], 0);
+    close(in[0]);
+    close(in[1]);
+    const int out = open((dir + "/cmd.out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int err = open((dir + "/cmd.err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(out, 1);
+    dup2(err, 2);
+    std::vector<char*> argv = {const_cast<char*>(kExe.c_str())};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(kExe.c_str(), argv.data());
+    _exit(127);
+  }
+  close(in[0]);
+  for (const auto& [delay_ms, cmd] : script) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+    const std::string line = cmd + "\n";
+    if (write(in[1], line.data(), line.size()) != static_cast<ssize_t>(line.size())) break;
+  }
+  close(in[1]);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream f(path);
+  return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+}
+
+std::size_t Count(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t at = 0; (at = text.find(what, at)) != std::string::npos; ++at) ++n;
+  return n;
 }
 
 // Issue 8: a level of assistance changed during the session (`loa X RATE` on --commands)
@@ -281,46 +323,19 @@ TEST(Daemon, RecordedInputsReplayBitForBit) {
 TEST(Daemon, RecordedInputsReplayBitForBitThroughLevelChanges) {
   const std::string dir = TempDir();
   Write(dir + "/sc.txt", "seed 5\nstand 1\nwalk natural 5\nstairs up 2\nstand 1\n");
-  bool proved = false;
   {
-    int in[2];
-    ASSERT_EQ(pipe(in), 0);
-    const pid_t pid = fork();
-    if (pid == 0) {
-      dup2(in[0], 0);
-      close(in[0]);
-      close(in[1]);
-      const int out = open((dir + "/cmd.out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      const int err = open((dir + "/cmd.err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      dup2(out, 1);
-      dup2(err, 2);
-      execl(kExe.c_str(), kExe.c_str(), "--sim", "--scenario", (dir + "/sc.txt").c_str(), "--start",
-            "--loa", "0.5", "--duration", "9", "--commands", "--record-inputs",
-            (dir + "/log.csv").c_str(), "--stats-json", (dir + "/stats.json").c_str(),
-            // A stall (slow sanitizer builds, a loaded VM) must not latch the overrun
-            // fault and refuse the second level change: stalls are handled below.
-            "--overrun-fault-ms", "500", static_cast<char*>(nullptr));
-      _exit(127);
-    }
-    close(in[0]);
     // Down while still ramping up (at output.loa_rate_max, 0.1/s), then up more slowly.
-    std::this_thread::sleep_for(std::chrono::milliseconds(3500));
-    const std::string down = "loa 0.2 0.1\n", up = "loa 0.6 0.05\n";
-    ASSERT_EQ(write(in[1], down.data(), down.size()), static_cast<ssize_t>(down.size()));
-    std::this_thread::sleep_for(std::chrono::milliseconds(2000));
-    ASSERT_EQ(write(in[1], up.data(), up.size()), static_cast<ssize_t>(up.size()));
-    close(in[1]);
-    int st = 0;
-    waitpid(pid, &st, 0);
-    ASSERT_TRUE(WIFEXITED(st));
-    ASSERT_EQ(WEXITSTATUS(st), 0);
-    std::ifstream cmd_out(dir + "/cmd.out");
-    const std::string replies((std::istreambuf_iterator<char>(cmd_out)),
-                              std::istreambuf_iterator<char>());
-    std::size_t accepted = 0;
-    for (std::size_t at = 0; (at = replies.find("loa: accepted", at)) != std::string::npos; ++at)
-      ++accepted;
-    ASSERT_EQ(accepted, 2u) << replies;
+    // --overrun-fault-ms 500: a stall (a sanitizer build, a loaded VM) must not latch the
+    // overrun fault and refuse the second level change.
+    ASSERT_EQ(RunWithCommands(dir,
+                              {"--sim", "--scenario", dir + "/sc.txt", "--start", "--loa", "0.5",
+                               "--duration", "9", "--commands", "--record-inputs", dir + "/log.csv",
+                               "--stats-json", dir + "/stats.json", "--overrun-fault-ms", "500"},
+                              {{3500, "loa 0.2 0.1"}, {2000, "loa 0.6 0.05"}}),
+              0)
+        << ReadAll(dir + "/cmd.err");
+    const std::string replies = ReadAll(dir + "/cmd.out");
+    ASSERT_EQ(Count(replies, "loa: accepted"), 2u) << replies;
 
     const auto j = ReadJson(dir + "/stats.json");
     const auto rows = j["rows_recorded"].get<std::size_t>();
@@ -381,9 +396,7 @@ TEST(Daemon, RecordedInputsReplayBitForBitThroughLevelChanges) {
     EXPECT_EQ(rep.status, 0) << rep.err;
     EXPECT_NE(rep.err.find("reproduced bit-for-bit"), std::string::npos) << rep.err;
     EXPECT_NE(rep.err.find("--loa is ignored"), std::string::npos) << rep.err;
-    proved = true;
   }
-  EXPECT_TRUE(proved);
   std::filesystem::remove_all(dir);
 }
 
@@ -420,51 +433,6 @@ LogTable ReadLogTable(const std::string& path) {
     t.rows.push_back(std::move(f));
   }
   return t;
-}
-
-// Runs the daemon with --commands, writing each (delay before it [ms], command) to its
-// stdin in turn; returns its exit status (-1 if it did not exit normally). Its stdout
-// (the replies) goes to DIR/cmd.out.
-int RunWithCommands(const std::string& dir, const std::vector<std::string>& args,
-                    const std::vector<std::pair<int, std::string>>& script) {
-  int in[2];
-  if (pipe(in) != 0) return -1;
-  const pid_t pid = fork();
-  if (pid == 0) {
-    dup2(in[0], 0);
-    close(in[0]);
-    close(in[1]);
-    const int out = open((dir + "/cmd.out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int err = open((dir + "/cmd.err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(out, 1);
-    dup2(err, 2);
-    std::vector<char*> argv = {const_cast<char*>(kExe.c_str())};
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(kExe.c_str(), argv.data());
-    _exit(127);
-  }
-  close(in[0]);
-  for (const auto& [delay_ms, cmd] : script) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
-    const std::string line = cmd + "\n";
-    if (write(in[1], line.data(), line.size()) != static_cast<ssize_t>(line.size())) break;
-  }
-  close(in[1]);
-  int st = 0;
-  waitpid(pid, &st, 0);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
-
-std::string ReadAll(const std::string& path) {
-  std::ifstream f(path);
-  return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-}
-
-std::size_t Count(const std::string& text, const std::string& what) {
-  std::size_t n = 0;
-  for (std::size_t at = 0; (at = text.find(what, at)) != std::string::npos; ++at) ++n;
-  return n;
 }
 
 // The replay of a whole daemon log. Its time steps are the loop's, stalls included (a
