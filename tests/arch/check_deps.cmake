@@ -1,12 +1,15 @@
 # Dependency rule of one library (STYLE.md "Allowed dependency directions"):
 #   cmake -DNAME=<target> -DLIBS=<a,b> -DALLOWED_LIBS=<a,b> -DDIRS=<dir,dir>
-#         -DALLOWED_INCLUDES=<regex,regex> [-DEXTRA=<file>] -P check_deps.cmake
+#         -DALLOWED_INCLUDES=<regex,regex> [-DSTD=<header,header>] [-DEXTRA=<file>]
+#         -P check_deps.cmake
 # Fails if the target links a library outside ALLOWED_LIBS, or if a file under DIRS
-# includes a header that is neither a C++ standard header (<name>, no dot, no slash),
-# a header of its own folder ("local.hpp"), nor matched by one of ALLOWED_INCLUDES.
+# includes a header that is neither a C++ standard header (<name>, no dot, no slash; with
+# STD, only those listed), a header of its own folder ("local.hpp"), nor matched by one
+# of ALLOWED_INCLUDES.
 string(REPLACE "," ";" dirs "${DIRS}")
 string(REPLACE "," ";" allowed_includes "${ALLOWED_INCLUDES}")
 string(REPLACE "," ";" allowed_libs "${ALLOWED_LIBS}")
+string(REPLACE "," ";" std_headers "${STD}")
 set(files "")
 foreach(d ${dirs})
   file(GLOB_RECURSE found ${d}/*.hpp ${d}/*.cpp ${d}/*.h)
@@ -29,7 +32,10 @@ foreach(f ${files})
       continue()  # a header beside the file
     endif()
     if(h MATCHES "^[a-z_]+$")
-      continue()  # C++ standard library
+      list(FIND std_headers "${h}" idx)
+      if(NOT STD OR NOT idx EQUAL -1)
+        continue()  # C++ standard library (one of STD, when given)
+      endif()
     endif()
     set(ok FALSE)
     foreach(re ${allowed_includes})
