@@ -4,9 +4,9 @@ add_test(NAME arch.readme_param_table_current
           ${CMAKE_SOURCE_DIR}/README.md)
 set_tests_properties(arch.readme_param_table_current PROPERTIES LABELS unit)
 
-# The libraries above the law keep to their own dependencies too. Each rule lists what
-# the library may link and include; anything else (DDS, the UI, devices, another part)
-# fails its test. storage: the parameter table and its file format, SQLite, plus
+# Layering (DESIGN.md section 2, STYLE.md "Allowed dependency directions"): each rule
+# lists what a library may link and include; anything else (DDS, the UI, devices,
+# another part) fails its test. storage: the parameter table and its file format, SQLite, plus
 # nlohmann-json (event payloads, profile export) and zlib (telemetry chunks).
 function(exotune_dep_rule name target dirs allowed_libs allowed_includes)
   cmake_parse_arguments(R "" "STD;CATCHES" "" ${ARGN})
