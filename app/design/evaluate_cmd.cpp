@@ -37,6 +37,11 @@ int RunEvaluate(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(2, 100));
   app.add_flag("--json", json, "machine-readable output");
+  bool curves = false;
+  app.add_flag("--curves", curves,
+               "with --json: each activity's phase-averaged curves (left side, the bins the "
+               "SIMs are computed over: phase, exo torque and power, biological moment and "
+               "power, per kg)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -47,7 +52,7 @@ int RunEvaluate(int argc, char** argv) {
   const auto activities = io::ReadNormativeDir(data_dir, &skipped);
   const auto results = ctl::Evaluate(pc.params, activities, opt);
   if (json) {
-    std::cout << ResultsJson(results).dump(2) << "\n";
+    std::cout << ResultsJson(results, curves).dump(2) << "\n";
   } else {
     std::printf("Parameters: %s   data: %s   mass %.0f kg, LoA %.2f, %.0f Hz\n", pc.source.c_str(),
                 data_dir.c_str(), opt.body_mass_kg, opt.loa, opt.rate_hz);

@@ -31,6 +31,10 @@ void AddCommonOptions(CLI::App& app, FitSetup& s) {
                  "parameter file whose values start the fit; default: the table defaults");
   app.add_option("--bounds", s.bounds_file,
                  "JSON {\"gait.w_ext\": [min, max], ...} narrowing the table's bounds (SI)");
+  app.add_option("--free", s.free_list,
+                 "more parameters to fit, comma-separated: table groups (blend, descent, output, "
+                 "sts, hs, reset) or parameter names (output.vel_cutoff; sts.k for a pair), "
+                 "within the table's bounds");
   app.add_option("--starts", s.optimizer.starts, "multi-start points")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));

@@ -177,6 +177,49 @@ void ApplyBoundsFile(std::vector<design::FreeParam>* free, const std::string& bo
   }
 }
 
+void AddFreeParams(std::vector<design::FreeParam>* free, const std::string& list) {
+  if (list.empty()) return;
+  auto add = [free](ctl::ParamId id) {
+    const auto& s = ctl::Spec(id);
+    if (s.side == ctl::ParamSide::kRight) return;  // tied to its left twin
+    std::string name(s.name);
+    if (s.side == ctl::ParamSide::kLeft) name = name.substr(0, name.rfind('.'));
+    for (const auto& f : *free) {
+      if (f.name == name) return;  // already fitted
+    }
+    design::FreeParam f{name, {id}, s.min, s.max};
+    if (s.side == ctl::ParamSide::kLeft) f.ids.push_back(ctl::Twin(id));
+    free->push_back(std::move(f));
+  };
+  std::stringstream ss(list);
+  std::string token;
+  while (std::getline(ss, token, ',')) {
+    if (token.empty()) continue;
+    if (const auto id = ctl::FindParam(token)) {
+      add(*id);
+      continue;
+    }
+    if (const auto left = ctl::FindParam(token + ".left")) {
+      add(*left);
+      continue;
+    }
+    bool group = false;
+    if (token != "safety") {
+      for (std::size_t i = 0; i < ctl::kParamCount; ++i) {
+        const auto id = static_cast<ctl::ParamId>(i);
+        const std::string_view name = ctl::Spec(id).name;
+        if (name.substr(0, name.find('.')) != token) continue;
+        group = true;
+        if (id != ctl::ParamId::kOutLoaRateMax) add(id);
+      }
+    }
+    if (!group)
+      throw FitInputError("--free: '" + token +
+                          "' is neither a parameter nor a group (groups: gait, sts, descent, "
+                          "blend, reset, hs, output; see exotune-design params)");
+  }
+}
+
 std::vector<bool> MagnitudeReference(const LoadedData& data, FitTarget target) {
   std::vector<bool> ref;
   for (const auto& a : data.activities) {
@@ -221,6 +264,7 @@ FitRun PrepareFit(const FitSetup& s) {
   }
   run.problem.free =
       s.target == FitTarget::kGait ? design::GaitFreeParams() : design::StsFreeParams();
+  AddFreeParams(&run.problem.free, s.free_list);
   ApplyBoundsFile(&run.problem.free, s.bounds_file);
   ctl::ParamSet start_set = ctl::ParamSet::Defaults();
   run.start_source = "table defaults";
@@ -364,6 +408,7 @@ nlohmann::json Provenance(const FitRun& run, const FitSetup& s, const std::strin
                       {"value", run.fit.x[i]}});
   }
   p["fitted"] = fitted;
+  p["free_option"] = s.free_list.empty() ? j::json(nullptr) : j::json(s.free_list);
   p["bounds_file"] = s.bounds_file.empty() ? j::json("table") : j::json(s.bounds_file);
   p["start"] = run.start_source;
   p["base_params"] = run.params_source;

@@ -56,6 +56,15 @@ std::vector<bool> MagnitudeReference(const LoadedData& data, FitTarget target);
 // (names of free parameters: tied pairs without .left/.right).
 void ApplyBoundsFile(std::vector<design::FreeParam>* free, const std::string& bounds_file);
 
+// Adds parameters to the fitted set (--free): a comma-separated list of table groups by
+// their name prefix ("blend", "descent", "output", "sts", "hs", "reset") or of single
+// parameters ("output.vel_cutoff"; a per-side pair by its name without .left/.right,
+// tied like the gait springs). A group leaves out output.loa_rate_max (the evaluator
+// ramps at the table's fastest rate, so it has no effect) and the safety group needs
+// naming parameter by parameter. Parameters already fitted are skipped; an unknown name
+// throws FitInputError. Bounds are the table's (narrow them with --bounds).
+void AddFreeParams(std::vector<design::FreeParam>* free, const std::string& list);
+
 struct FitSetup {
   FitTarget target = FitTarget::kGait;
   std::string data_dir;
@@ -65,6 +74,7 @@ struct FitSetup {
   std::string params_file;
   std::string start_file;        // start of the fitted parameters; empty: table defaults
   std::string bounds_file;       // empty: the table's bounds
+  std::string free_list;         // --free: more parameters to fit (AddFreeParams); empty: none
   design::ObjectiveTerms terms;  // coefficients of the objective's terms
   design::OptimizerSettings optimizer;
 };

@@ -104,7 +104,7 @@ void PrintTableI(const std::vector<ctl::ActivityResult>& results, bool with_pape
   }
 }
 
-nlohmann::json ResultsJson(const std::vector<ctl::ActivityResult>& results) {
+nlohmann::json ResultsJson(const std::vector<ctl::ActivityResult>& results, bool with_curves) {
   auto num = [](double v) -> nlohmann::json {
     if (!std::isfinite(v)) return nullptr;
     return v;
@@ -129,6 +129,18 @@ nlohmann::json ResultsJson(const std::vector<ctl::ActivityResult>& results) {
                                {"hs_true", r.hs_true},
                                {"hs_detected", r.hs_detected},
                                {"hs_false", r.hs_false}});
+    if (with_curves) {
+      auto arr = [&](const std::vector<double>& v) {
+        nlohmann::json a = nlohmann::json::array();
+        for (double x : v) a.push_back(num(x));
+        return a;
+      };
+      j["activities"].back()["curves"] = {{"phase", arr(r.phase)},
+                                          {"exo_torque_Nm_per_kg", arr(r.exo_torque_Nm_per_kg)},
+                                          {"exo_power_W_per_kg", arr(r.exo_power_W_per_kg)},
+                                          {"bio_moment_Nm_per_kg", arr(r.bio_moment_Nm_per_kg)},
+                                          {"bio_power_W_per_kg", arr(r.bio_power_W_per_kg)}};
+    }
   }
   return j;
 }

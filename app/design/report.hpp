@@ -28,6 +28,7 @@ ParamsChoice LoadParamsOrDefault(const std::string& path);
 std::string PaperSimPowerText(const std::string& activity_name);
 
 void PrintTableI(const std::vector<controller::ActivityResult>& results, bool with_paper);
-nlohmann::json ResultsJson(const std::vector<controller::ActivityResult>& results);
+nlohmann::json ResultsJson(const std::vector<controller::ActivityResult>& results,
+                           bool with_curves = false);
 
 }  // namespace exotune::design_cli

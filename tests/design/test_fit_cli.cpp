@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -245,6 +246,68 @@ TEST_F(FitCli, FitSucceedsAndWritesJsonSummaryAndProvenance) {
   int files = 0;
   for (const auto& e : fs::directory_iterator(dir_ / "out")) files += e.is_regular_file();
   EXPECT_EQ(files, 1);
+}
+
+// --free adds parameters to the fitted set: a group by its prefix (here output, which
+// leaves out output.loa_rate_max, without effect in the evaluator), a single parameter,
+// and a per-side pair by its name without .left/.right, tied. Provenance lists them.
+TEST_F(FitCli, FreeAddsGroupsAndParametersToTheFittedSet) {
+  fs::copy_file(kWalk, dir_ / "data" / "bovi2011_adult_walk_natural.csv");
+  const Outcome r = Exec("fit --json --free output,blend.w_sc,sts.k" + kQuick + " --data " +
+                         Data() + " --out " + Out());
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto doc = nlohmann::json::parse(Slurp(Out()));
+  const auto& p = doc["provenance"];
+  std::vector<std::string> fitted;
+  for (const auto& f : p["fitted"]) fitted.push_back(f["name"].get<std::string>());
+  const std::vector<std::string> expected = {"gait.k_ext",          "gait.theta_ext_eq",
+                                             "gait.k_flex",         "gait.theta_flex_eq",
+                                             "gait.w_ext",          "gait.phi_ext",
+                                             "gait.w_flex",         "gait.phi_flex",
+                                             "output.vel_cutoff",   "output.torque_cutoff",
+                                             "output.torque_limit", "output.slew_limit",
+                                             "blend.w_sc",          "sts.k"};
+  EXPECT_EQ(fitted, expected);
+  EXPECT_EQ(p["free_option"], "output,blend.w_sc,sts.k");
+  // The tied pair gets one value on both sides; the fitted value is in the file.
+  const auto& params = doc["params"];
+  EXPECT_EQ(params["sts.k.left"], params["sts.k.right"]);
+  EXPECT_EQ(params["output.torque_cutoff"], p["fitted"][9]["value"]);
+}
+
+TEST_F(FitCli, FreeWithAnUnknownNameFails) {
+  const Outcome r = Exec("fit --free blend,nonsense --out " + Out());
+  ExpectFailure(r, "--free: 'nonsense' is neither a parameter nor a group");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(OutputFolderEmpty());
+}
+
+// evaluate --json --curves: the phase-averaged curves the SIMs are computed over, so a
+// SIM over part of the cycle can be computed outside (FIT.md, the stair-ascent seam).
+TEST_F(FitCli, EvaluateCurvesGiveTheSimOverTheirBins) {
+  fs::copy_file(kWalk, dir_ / "data" / "bovi2011_adult_walk_natural.csv");
+  const Outcome r = Exec("evaluate --json --curves --data " + Data());
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["activities"].size(), 1u);
+  const auto& a = j["activities"][0];
+  const auto& c = a["curves"];
+  ASSERT_EQ(c["phase"].size(), 101u);
+  double dot = 0.0, ee = 0.0, bb = 0.0;
+  for (std::size_t i = 0; i < c["phase"].size(); ++i) {
+    const double e = c["exo_power_W_per_kg"][i].get<double>();
+    const double b = c["bio_power_W_per_kg"][i].get<double>();
+    dot += e * b;
+    ee += e * e;
+    bb += b * b;
+  }
+  EXPECT_NEAR(dot / std::sqrt(ee * bb), a["sim_power"].get<double>(), 1e-9);
+  EXPECT_EQ(c["exo_torque_Nm_per_kg"].size(), 101u);
+  EXPECT_EQ(c["bio_moment_Nm_per_kg"].size(), 101u);
+  // Without --curves the JSON stays as it was.
+  const Outcome plain = Exec("evaluate --json --data " + Data());
+  ASSERT_EQ(plain.status, 0) << plain.err;
+  EXPECT_FALSE(nlohmann::json::parse(plain.out)["activities"][0].contains("curves"));
 }
 
 TEST_F(FitCli, CrossvalReportsTheLeftOutActivity) {
