@@ -34,9 +34,10 @@ add_library(exotune_device_sim STATIC
   sim/src/virtual_can_bus.cpp
   sim/src/sim_ak80.cpp
   sim/src/sim_imu_port.cpp
+  sim/src/pty_wire.cpp
 )
 add_library(exotune::device_sim ALIAS exotune_device_sim)
 target_include_directories(exotune_device_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/sim/include>)
-target_link_libraries(exotune_device_sim PUBLIC exotune_device exotune_device_codec)
+target_link_libraries(exotune_device_sim PUBLIC exotune_device exotune_device_codec util)
 target_compile_options(exotune_device_sim PRIVATE ${EXOTUNE_STRICT_WARNINGS})

@@ -45,6 +45,16 @@ inline bool ParseInt(const std::string& s, long* out, std::string* why) {
   return true;
 }
 
+// CLI11's Range lets NaN through (every comparison with it is false): every floating
+// option of the daemon and sim-rig checks this first, so "--loa nan" is bad usage (2).
+inline const CLI::Validator kFinite(
+    [](std::string& s) -> std::string {
+      double v = 0.0;
+      std::string why;
+      return ParseFinite(s, &v, &why) ? std::string() : why;
+    },
+    "FINITE");
+
 // Runs app.parse; returns -1 to go on, else the exit status (0 for --help, 2 for errors).
 inline int ParseOrExit(CLI::App& app, int argc, char** argv) {
   try {

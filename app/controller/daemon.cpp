@@ -196,8 +196,10 @@ int RunDaemon(int argc, char** argv) {
   app.add_option("--imu-right", imu_right, "serial device of the right thigh IMU");
   app.add_option("--imu-torso", imu_torso, "serial device of the torso IMU");
   app.add_option("--imu-baud", imu_baud, "IMU serial baud rate");
-  app.add_option("--rate", rate_hz, "loop rate [Hz]")->check(CLI::Range(1.0, 1000.0));
-  app.add_option("--duration", duration_s, "run this long [s], then exit cleanly");
+  app.add_option("--rate", rate_hz, "loop rate [Hz]")
+      ->check(kFinite)
+      ->check(CLI::Range(1.0, 1000.0));
+  app.add_option("--duration", duration_s, "run this long [s], then exit cleanly")->check(kFinite);
   app.add_option("--stats-json", stats_json, "write loop statistics here at exit");
   app.add_option("--record-inputs", record,
                  "record the law's inputs (replay log format), and its parameter sets in "
@@ -205,7 +207,7 @@ int RunDaemon(int argc, char** argv) {
   app.add_option("--params", params_file,
                  "parameter file (default: assets/profiles/default.json, the Phase-1 design; "
                  "'table' for the parameter table's defaults)");
-  app.add_option("--mass", mass_kg, "participant body mass [kg]");
+  app.add_option("--mass", mass_kg, "participant body mass [kg]")->check(kFinite);
   app.add_option("--participant", participant, "participant code");
   std::string profile_file;
   auto* profile_opt = app.add_option("--profile", profile_name, "AK80-9 firmware profile");
@@ -214,9 +216,11 @@ int RunDaemon(int argc, char** argv) {
       ->excludes(profile_opt);
   app.add_flag("--start", start, "start assisting as soon as ready");
   app.add_option("--loa", loa, "level of assistance asked for with --start (or kept for Start)")
+      ->check(kFinite)
       ->check(CLI::Range(0.0, 1.0));
   app.add_flag("--commands", commands, "read commands from stdin (see README)");
-  app.add_option("--status-every", status_every, "print a status line every S seconds");
+  app.add_option("--status-every", status_every, "print a status line every S seconds")
+      ->check(kFinite);
   app.add_option("--cpu", cpu, "pin the loop thread to this CPU");
   int nap_us = 0;
   app.add_option("--nap-us", nap_us,
@@ -225,9 +229,16 @@ int RunDaemon(int argc, char** argv) {
   double overrun_fault_ms = 20.0;
   app.add_option("--overrun-fault-ms", overrun_fault_ms,
                  "a tick this late latches the overrun fault [ms] (default 20)")
+      ->check(kFinite)
       ->check(CLI::Range(4.0, 2000.0));
+  double reply_timeout_ms = 20.0;
+  app.add_option("--reply-timeout-ms", reply_timeout_ms,
+                 "a motor silent this long latches fault 41 [ms] (default 20)")
+      ->check(kFinite)
+      ->check(CLI::Range(4.0, 200.0));
   double loa_max = 1.0;
   app.add_option("--loa-max", loa_max, "the device's ceiling on the level of assistance (0-1)")
+      ->check(kFinite)
       ->check(CLI::Range(0.0, 1.0));
   std::string estop_log;
   app.add_option("--estop-log", estop_log,
@@ -253,6 +264,7 @@ int RunDaemon(int argc, char** argv) {
       ->check(CLI::Range(1, 250));
   app.add_option("--command-rate-limit", command_rate,
                  "commands per second and console beyond a burst of 20 (default 20)")
+      ->check(kFinite)
       ->check(CLI::Range(0.1, 100000.0));
 #endif
   if (argc <= 1) {
@@ -314,6 +326,7 @@ int RunDaemon(int argc, char** argv) {
   cfg.autostart = start;
   cfg.autostart_loa = loa;
   cfg.overrun_fault_s = overrun_fault_ms * 1e-3;
+  cfg.reply_timeout_s = reply_timeout_ms * 1e-3;
   cfg.loa_max = loa_max;
   // The device starts from the designed profile (issue 3), unless told otherwise.
   if (params_file.empty())
@@ -526,6 +539,19 @@ int RunDaemon(int argc, char** argv) {
                st.duration_s, static_cast<unsigned long long>(st.ticks),
                static_cast<unsigned long long>(st.overruns), st.jitter_p99_us, st.process_cpu_pct,
                StatusLine(s).c_str());
+  // A motor still deactivating never got its exit frame (the bus refused every send):
+  // it may hold its last command. Say so; a lab engineer must power it down.
+  bool motors_exited = true;
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto ms = s.motor[i].state;
+    if (ms == device::LifecycleState::kActive || ms == device::LifecycleState::kDeactivating) {
+      motors_exited = false;
+      std::fprintf(stderr,
+                   "exotune-controller: warning: motor %d did not leave motor mode (its exit "
+                   "frame could not be sent: %s); it may still hold its last command\n",
+                   cfg.motor_ids[i], std::string(device::ToString(ms)).c_str());
+    }
+  }
   if (!stats_json.empty()) {
     nlohmann::ordered_json j;
     j["rate_hz"] = st.rate_hz;
@@ -551,8 +577,7 @@ int RunDaemon(int argc, char** argv) {
       if (f) recent.push_back(f);
     }
     j["recent_faults"] = recent;
-    j["motors_exited"] = s.motor[0].state != device::LifecycleState::kActive &&
-                         s.motor[1].state != device::LifecycleState::kActive;
+    j["motors_exited"] = motors_exited;
     j["telemetry_dropped"] = s.telemetry_dropped;
     j["torque_clamped"] = s.torque_clamped;
     j["torque_limit_Nm"] = s.torque_limit_Nm;

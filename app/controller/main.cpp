@@ -22,6 +22,8 @@ constexpr Tool kTools[] = {
      "decode candump lines from stdin as MIT replies or commands"},
     {"mip-decode", exotune::controller_cli::RunMipDecode,
      "decode raw MicroStrain MIP bytes from stdin"},
+    {"sim-rig", exotune::controller_cli::RunSimRig,
+     "the simulated exoskeleton on a CAN interface and three ptys (for --can/--imu-*)"},
 };
 
 void Usage(std::FILE* to) {

@@ -9,6 +9,7 @@ namespace exotune::controller_cli {
 int RunCanEncode(int argc, char** argv);  // can_tools.cpp
 int RunCanDecode(int argc, char** argv);  // can_tools.cpp
 int RunMipDecode(int argc, char** argv);  // mip_tools.cpp
+int RunSimRig(int argc, char** argv);     // sim_rig_tool.cpp
 int RunDaemon(int argc, char** argv);     // daemon.cpp (argv[0] is the program name)
 
 }  // namespace exotune::controller_cli

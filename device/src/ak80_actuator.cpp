@@ -118,7 +118,10 @@ void Ak80Bus::SendStep(Motor& m, std::uint64_t now_us) {
     case Step::kNone:
       return;
   }
-  ++m.attempts;
+  // An exit that could not go out (interface down, bus-off) is not an attempt: the motor
+  // still holds its last command, so the step is retried every step timeout until the
+  // zero torque and the exit are on the bus (the runtime bounds how long shutdown waits).
+  if (s.ok() || m.state != LifecycleState::kDeactivating) ++m.attempts;
   m.step_sent_us = now_us;
   m.replies_at_step = m.reading.replies;
   if (!s.ok() && m.state == LifecycleState::kActivating) {

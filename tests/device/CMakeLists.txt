@@ -33,6 +33,20 @@ set_tests_properties(device.socketcan_in_qemu PROPERTIES
   SKIP_RETURN_CODE 77 TIMEOUT 200 LABELS "integration"
   ENVIRONMENT "EXOTUNE_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
 
+# The daemon in hardware mode end to end, in the same guest: `exotune-controller --can
+# vcan0 --imu-* /dev/pts/N` against `exotune-controller sim-rig` (hardware_mode_test.sh).
+# Two vCPUs for the two processes; serial, since an emulated guest shares the host's
+# cores with nothing else only then (its loop must keep time for the fault checks).
+if(TARGET exotune-controller AND TARGET exotune_runtime)
+add_test(NAME device.hardware_mode_in_qemu
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/qemu_can_test.sh
+          ${CMAKE_CURRENT_SOURCE_DIR}/hardware_mode_test.sh $<TARGET_FILE_DIR:exotune-controller>
+          ${CMAKE_SOURCE_DIR})
+set_tests_properties(device.hardware_mode_in_qemu PROPERTIES
+  SKIP_RETURN_CODE 77 TIMEOUT 400 RUN_SERIAL TRUE LABELS "integration"
+  ENVIRONMENT "EXOTUNE_SOURCE_DIR=${CMAKE_SOURCE_DIR};EXOTUNE_QEMU_SMP=2;EXOTUNE_QEMU_TIMEOUT=360")
+endif()
+
 # libFuzzer: built with clang in a separate project and run for a bounded time.
 add_test(NAME device.fuzz_decoders
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${CMAKE_SOURCE_DIR}

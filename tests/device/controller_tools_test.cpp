@@ -359,3 +359,44 @@ TEST(MipDecodeTool, EmptyInputPrintsNothing) {
 }
 
 }  // namespace
+
+// sim-rig's own errors (its hardware-mode use is device.hardware_mode_in_qemu: this
+// host's kernel has no CAN).
+TEST(SimRigTool, BadUsageAndAMissingInterfaceExitTwoWithTheReason) {
+  EXPECT_EQ(Tool({"sim-rig", "--imu-dir", "/tmp"}).status, 2) << "--can is required";
+  EXPECT_EQ(Tool({"sim-rig", "--can", "vcan0"}).status, 2) << "--imu-dir is required";
+  EXPECT_EQ(Tool({"sim-rig", "--can", "vcan0", "--imu-dir", "/tmp", "--rate", "0"}).status, 2);
+  EXPECT_EQ(Tool({"sim-rig", "--can", "vcan0", "--imu-dir", "/tmp", "--profile", "nope"}).status,
+            2);
+  const RunResult r = Tool({"sim-rig", "--can", "exotune-no-such-can", "--imu-dir",
+                            ::testing::TempDir() + "/sim-rig-imu", "--duration", "1"});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("exotune-no-such-can"), std::string::npos) << r.err;
+}
+
+TEST(DaemonFlags, ReplyTimeoutOutsideItsBoundsIsRefused) {
+  for (const char* bad : {"3", "201", "nan", "x"}) {
+    const RunResult r = Tool({"--sim", "--duration", "0.1", "--reply-timeout-ms", bad});
+    EXPECT_EQ(r.status, 2) << bad;
+    EXPECT_NE(r.err.find("--reply-timeout-ms"), std::string::npos) << bad << ": " << r.err;
+  }
+}
+
+TEST(DaemonFlags, NonFiniteNumbersAreBadUsageNamingTheFlag) {
+  // CLI11's Range lets NaN through: "--loa nan --start" had run with a NaN level target,
+  // and "--overrun-fault-ms nan" latched the overrun fault at once.
+  for (const char* flag :
+       {"--rate", "--duration", "--mass", "--loa", "--status-every", "--overrun-fault-ms",
+        "--reply-timeout-ms", "--loa-max", "--command-rate-limit"}) {
+    for (const char* bad : {"nan", "inf", "-inf"}) {
+      const RunResult r = Tool({"--sim", "--duration", "0.1", "--start", flag, bad});
+      EXPECT_EQ(r.status, 2) << flag << " " << bad << ": " << r.err;
+      EXPECT_NE(r.err.find(flag), std::string::npos) << flag << " " << bad << ": " << r.err;
+    }
+  }
+  for (const char* flag : {"--rate", "--duration"}) {
+    const RunResult r = Tool({"sim-rig", "--can", "vcan0", "--imu-dir", "/tmp", flag, "nan"});
+    EXPECT_EQ(r.status, 2) << flag;
+    EXPECT_NE(r.err.find(flag), std::string::npos) << flag << ": " << r.err;
+  }
+}

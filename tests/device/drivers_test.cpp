@@ -64,6 +64,32 @@ TEST(Ak80Bus, ConfigureSendsNothingAndActivationNeedsReplies) {
   EXPECT_FALSE(r.m2.motor_mode());
 }
 
+TEST(Ak80Bus, AnExitThatCannotBeSentIsRetriedUntilTheBusIsBack) {
+  // The CAN interface down while assisting: the motor holds its last command, so the
+  // zero torque and the exit must reach it once the bus is back, not be given up on.
+  BusRig r;
+  r.bus.Configure();
+  r.bus.BeginActivate(r.now);
+  for (int i = 0; i < 5; ++i) r.Tick();
+  ASSERT_TRUE(r.bus.all_active());
+  ASSERT_TRUE(r.bus.SendTorque(0, 5.0, r.now).ok());
+  r.Tick();
+  r.vbus.SetDown(true);
+  r.bus.BeginDeactivate(r.now);
+  for (int i = 0; i < 100; ++i) r.Tick();  // 0.4 s: eight step timeouts
+  EXPECT_EQ(r.bus.state(0), LifecycleState::kDeactivating);
+  EXPECT_FALSE(r.bus.all_inactive());
+  EXPECT_EQ(r.bus.counters().unconfirmed_exits, 0u);
+  EXPECT_TRUE(r.m1.motor_mode());
+  EXPECT_NEAR(r.m1.commanded_torque_Nm(), 5.0, 0.01) << "what a real AK80-9 keeps applying";
+  r.vbus.SetDown(false);
+  for (int i = 0; i < 20; ++i) r.Tick();
+  EXPECT_TRUE(r.bus.all_inactive());
+  EXPECT_FALSE(r.m1.motor_mode());
+  EXPECT_NEAR(r.m1.commanded_torque_Nm(), 0.0, 0.005);
+  EXPECT_EQ(r.bus.counters().unconfirmed_exits, 0u) << "the exit was answered";
+}
+
 TEST(Ak80Bus, SilentMotorEndsInErrorAfterRetries) {
   BusRig r;
   r.m1.mute = true;

@@ -40,6 +40,9 @@ done
 /bin/busybox mount -t proc proc /host/proc 2>/dev/null
 /bin/busybox mount -t sysfs sys /host/sys 2>/dev/null
 /bin/busybox mount -t devtmpfs dev /host/dev 2>/dev/null
+# Pseudo-terminals (the hardware-mode test's IMUs): devpts beside devtmpfs's /dev/ptmx.
+/bin/busybox mkdir -p /host/dev/pts
+/bin/busybox mount -t devpts -o ptmxmode=0666 devpts /host/dev/pts 2>/dev/null
 # Scratch space on /run, not /tmp: a tmpfs over /tmp would hide a build tree that
 # lives there (a CI clone under /tmp, say).
 /bin/busybox mount -t tmpfs run /host/run 2>/dev/null
@@ -55,7 +58,7 @@ cp "$CACHE/mod/order" "$WORK/root/mod/order"
 (cd "$WORK/root" && find . | "$CACHE/busybox" cpio -o -H newc > "$WORK/initrd.cpio" 2>/dev/null) ||
   skip "could not build the initramfs"
 
-timeout "${EXOTUNE_QEMU_TIMEOUT:-150}" "$QEMU" -m 512 -smp 1 -nographic -no-reboot -nic none \
+timeout "${EXOTUNE_QEMU_TIMEOUT:-150}" "$QEMU" -m 512 -smp "${EXOTUNE_QEMU_SMP:-1}" -nographic -no-reboot -nic none \
   -kernel "$CACHE/vmlinuz" -initrd "$WORK/initrd.cpio" \
   -append "console=ttyS0 panic=-1 quiet loglevel=3" \
   -virtfs local,path=/,mount_tag=host0,security_model=none,readonly=on,multidevs=remap \

@@ -1,5 +1,7 @@
 #include "runtime/device_runtime.hpp"
 
+#include <sched.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -854,7 +856,9 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
         state_since_us_ = now_us;
         break;
       case RunState::kShuttingDown:
-        if (bus_.all_inactive()) state_ = RunState::kStopped;
+        if (bus_.all_inactive() ||
+            double(now_us - state_since_us_) * 1e-6 > cfg_.shutdown_exit_timeout_s)
+          state_ = RunState::kStopped;
         break;
       default:
         break;
@@ -894,6 +898,8 @@ void DeviceRuntime::Tick(std::uint64_t now_us, const TickTiming& timing) noexcep
     rec.motor_error[i] = rd.reply.error_code.value_or(0);
   }
   telemetry_->TryPush(rec);
+  loop_cpu_.store(sched_getcpu(), std::memory_order_relaxed);  // vDSO/rseq: no system call
+  telemetry_ready_.Notify();  // wait-free; a FUTEX_WAKE only while the bridge sleeps
   if (record_ && law_runs) {
     RecordRow row;
     row.input = in;

@@ -122,7 +122,10 @@ struct RuntimeConfig {
   // (app/controller/README.md "Faults" says why 1 s); shorter episodes are reported.
   double can_passive_fault_s = 1.0;
   double start_timeout_s = 2.0;  // kStarting longer than this latches a fault
-  double calibration_s = 3.0;    // default quiet-standing calibration time
+  // Shutdown waits this long for the motors' exit from motor mode; an exit that could
+  // not be sent by then (CAN interface down) is reported, not waited for forever.
+  double shutdown_exit_timeout_s = 1.0;
+  double calibration_s = 3.0;  // default quiet-standing calibration time
   // IMU mounting (sign) and calibrated offsets [rad]: left, right, torso.
   std::array<device::ImuMounting, 3> mounting = {
       device::ImuMounting{1.0, 0.0}, device::ImuMounting{1.0, 0.0}, device::ImuMounting{-1.0, 0.0}};
@@ -340,6 +343,12 @@ class DeviceRuntime {
   RuntimeStatus status() const;
   const ParamSet& params_unsafe() const { return params_target_; }  // loop thread only
   TelemetryQueue& telemetry() { return *telemetry_; }
+  // Notified by the loop right after each tick's record is queued: the telemetry
+  // consumer sleeps on it (TelemetryBridge) instead of guessing when the record comes.
+  Notifier& telemetry_ready() { return telemetry_ready_; }
+  // The CPU the loop ran its last tick on (-1 before the first): the bridge runs there,
+  // so the loop's wake-up of it never waits for another (virtual) CPU to come out of idle.
+  int loop_cpu() const { return loop_cpu_.load(std::memory_order_relaxed); }
   // --record-inputs: rows go to `rows`, the parameter sets the law is given to `params`
   // (the set in use first). Set before the loop starts.
   void SetRecordQueue(RecordQueue* rows, ParamRecordQueue* params = nullptr);
@@ -460,6 +469,8 @@ class DeviceRuntime {
   Command slot_{};
   CommandResult result_{};
   std::unique_ptr<TelemetryQueue> telemetry_;
+  Notifier telemetry_ready_;
+  std::atomic<int> loop_cpu_{-1};
   RecordQueue* record_ = nullptr;
   ParamRecordQueue* record_params_ = nullptr;
   mutable std::mutex status_mu_;  // readers only

@@ -70,7 +70,9 @@ inline constexpr FaultInfo kFaultTable[] = {
      Reaction::kRampExit, "the temperature is 10 K below the limit and the error byte is 0"},
     {Fault::kActuatorError, "a reply with another non-zero error byte, or activation refused",
      Reaction::kRampExit, "the error byte is 0 after re-activation"},
-    {Fault::kActuatorReplyLost, "no reply from a motor for 20 ms (5 ticks at 250 Hz)",
+    {Fault::kActuatorReplyLost,
+     "no reply from a motor for the reply timeout (--reply-timeout-ms, default 20 ms: 5 ticks at "
+     "250 Hz)",
      Reaction::kRampExit, "the motor replies again"},
     {Fault::kBadTimeStep, "the law was given dt outside [0.1 ms, 100 ms]", Reaction::kRampHold,
      "always"},

@@ -271,6 +271,12 @@ void SimExoskeleton::Advance(std::uint64_t now_us) {
   truth_ = tr;
 }
 
+std::uint64_t SimExoskeleton::next_sample_due_us() const {
+  if (!started_) return 0;
+  const double s = (double(next_sample_) + cfg_.imu_phase) / cfg_.imu_rate_hz;
+  return t0_us_ + static_cast<std::uint64_t>(std::ceil(s * 1e6));
+}
+
 SimTruth SimExoskeleton::truth() const {
   std::lock_guard<std::mutex> l(truth_mu_);
   return truth_;

@@ -97,6 +97,9 @@ class SimExoskeleton final : public SimHook {
   SimTruth truth() const;
   const Scenario& scenario() const { return scenario_; }
   double time_s() const { return t_s_; }
+  // Host time [us] at which the next IMU sample falls due (0 before the first Advance):
+  // when a caller that is not the loop (sim-rig) should advance the world next.
+  std::uint64_t next_sample_due_us() const;
   device::sim::SimAk80& motor(int i) { return *motors_[std::size_t(i)]; }
   device::sim::SimImuPort& port(int i) { return *ports_[std::size_t(i)]; }
 

@@ -10,7 +10,9 @@
 //                     an error byte in the reply)
 //   kActive --BeginDeactivate()--> kDeactivating: zero torque, exit motor mode, wait for
 //                     the exit reply --> kInactive (also after a timeout: the exit frame
-//                     went out, the motor just did not confirm; counted)
+//                     went out, the motor just did not confirm; counted). While the frames
+//                     cannot be sent (interface down, bus-off) it stays kDeactivating and
+//                     retries: the motor still holds its last command.
 //   any --Cleanup()--> kUnconfigured
 //
 // Configure() is read-only: it drains what is on the bus and sends nothing, so a
