@@ -1,9 +1,10 @@
 #include "link/runtime_link.hpp"
 
+#include <pthread.h>
+#include <sched.h>
 #include <time.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <utility>
@@ -195,34 +196,40 @@ std::uint64_t MonotonicUs() {
   return std::uint64_t(ts.tv_sec) * 1000000u + std::uint64_t(ts.tv_nsec) / 1000u;
 }
 
-void SleepUntilUs(std::uint64_t t_us) {
-  timespec ts{};
-  ts.tv_sec = time_t(t_us / 1000000u);
-  ts.tv_nsec = long(t_us % 1000000u) * 1000;
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
-}
-
 }  // namespace
 
-TelemetryBridge::TelemetryBridge(DeviceRuntime* rt, link::LinkServer* server, std::string firmware)
-    : rt_(rt), server_(server), firmware_(std::move(firmware)) {
+TelemetryBridge::TelemetryBridge(DeviceRuntime* rt, link::LinkServer* server, std::string firmware,
+                                 int fifo_priority)
+    : rt_(rt), server_(server), firmware_(std::move(firmware)), fifo_priority_(fifo_priority) {
   thread_ = std::thread([this] {
-    // The loop queues a tick's record within ~100 µs of waking (compute p99, README
-    // "Measured"), one period after the previous tick woke. So the bridge sleeps until
-    // then and looks again in short, growing steps while nothing has come: a sample waits
-    // about kFirstLook_us here instead of up to the 2 ms a fixed poll made it wait (the
-    // link bench's p50 was 1.2 ms with that, of which DDS was a few hundred µs).
-    constexpr std::uint64_t kFirstLook_us = 150, kStepMin_us = 100, kStepMax_us = 2000;
-    const auto period_us = std::uint64_t(1e6 / rt_->config().rate_hz);
+    pthread_setname_np(pthread_self(), "exotune-bridge");
+    if (fifo_priority_ > 0) {
+      sched_param sp{};
+      sp.sched_priority = fifo_priority_;
+      realtime_ = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
+    }
+    // The loop notifies telemetry_ready() right after queueing each tick's record, so
+    // the bridge sleeps on that futex word and writes the record at once, in this
+    // thread (PublishTelemetry: no hand-over to the link's tx thread). It used to sleep
+    // until the record was due and then poll in growing steps: that alone was a p50 of
+    // 250 µs and a p90 of 1.4 ms of the link bench's latency (app/link/README.md).
+    Notifier& ready = rt_->telemetry_ready();
     TelemetryRecord rec;
-    std::uint64_t next_status_us = MonotonicUs(), step_us = kStepMin_us;
+    std::uint64_t next_status_us = MonotonicUs();
+    int on_cpu = -1;
     while (!stop_.load()) {
-      std::uint64_t last_t_us = 0;
-      while (rt_->telemetry().TryPop(&rec)) {
-        server_->PushTelemetry(ToLinkTelemetry(rec));
-        last_t_us = rec.t_us;
+      const std::uint32_t seen = ready.value();  // before draining: no lost wake-up
+      // At SCHED_FIFO, follow the loop to its CPU: the loop's wake-up of this thread is
+      // then local (it runs the moment the loop sleeps) instead of an IPI to an idle CPU,
+      // which on this VM cost up to a few ms (app/link/README.md "Measured").
+      if (const int cpu = rt_->loop_cpu(); realtime_.load() && cpu >= 0 && cpu != on_cpu) {
+        cpu_set_t set;
+        CPU_ZERO(&set);
+        CPU_SET(cpu, &set);
+        pthread_setaffinity_np(pthread_self(), sizeof set, &set);  // refused: it stays free
+        on_cpu = cpu;  // asked once per CPU the loop moves to
       }
+      while (rt_->telemetry().TryPop(&rec)) server_->PublishTelemetry(ToLinkTelemetry(rec));
       const std::uint64_t now_us = MonotonicUs();
       if (now_us >= next_status_us) {
         link::DeviceStatus st = ToLinkStatus(rt_->status());
@@ -231,21 +238,16 @@ TelemetryBridge::TelemetryBridge(DeviceRuntime* rt, link::LinkServer* server, st
         next_status_us += 10000;
         if (next_status_us < now_us) next_status_us = now_us + 10000;  // after a stall
       }
-      std::uint64_t wake_us;
-      if (last_t_us != 0 && last_t_us + period_us + kFirstLook_us > now_us) {
-        wake_us = last_t_us + period_us + kFirstLook_us;  // the next tick's record
-        step_us = kStepMin_us;
-      } else {
-        wake_us = now_us + step_us;  // late or not running: look again, less and less often
-        step_us = std::min(2 * step_us, kStepMax_us);
-      }
-      SleepUntilUs(std::min(wake_us, next_status_us));
+      const std::uint64_t t_us = MonotonicUs();
+      if (t_us < next_status_us)
+        ready.WaitFor(seen, std::chrono::microseconds(next_status_us - t_us));
     }
   });
 }
 
 TelemetryBridge::~TelemetryBridge() {
   stop_ = true;
+  rt_->telemetry_ready().Notify();
   if (thread_.joinable()) thread_.join();
 }
 

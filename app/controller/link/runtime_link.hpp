@@ -42,17 +42,28 @@ link::DeviceStatus ToLinkStatus(const RuntimeStatus& s);
 
 class TelemetryBridge {
  public:
-  // Starts the thread: telemetry about 150 µs after each tick (all that is queued; it
-  // sleeps until the next tick's record is due), status every 10 ms.
+  // Starts the thread: each tick's telemetry written the moment the loop queues it
+  // (it sleeps on DeviceRuntime::telemetry_ready()), status every 10 ms.
   // `firmware`: what the status reports as the firmware profile (e.g. "ak80-9 (simulated)").
-  TelemetryBridge(DeviceRuntime* rt, link::LinkServer* server, std::string firmware = {});
+  // `fifo_priority` > 0: the thread asks for SCHED_FIFO at that priority (by default 50,
+  // below the loop's 80), so that the machine's other work does not delay the telemetry
+  // (under load its wake-up was most of the link bench's tail, app/link/README.md
+  // "Measured"); refused (no CAP_SYS_NICE / rtprio): it stays a normal thread and
+  // realtime() says so. 0: a normal thread.
+  static constexpr int kDefaultFifoPriority = 50;
+  TelemetryBridge(DeviceRuntime* rt, link::LinkServer* server, std::string firmware = {},
+                  int fifo_priority = kDefaultFifoPriority);
   ~TelemetryBridge();
+  // Whether the thread got SCHED_FIFO (known once the thread has started).
+  bool realtime() const { return realtime_.load(); }
 
  private:
   DeviceRuntime* rt_;
   link::LinkServer* server_;
   std::string firmware_;
+  int fifo_priority_;
   std::atomic<bool> stop_{false};
+  std::atomic<bool> realtime_{false};
   std::thread thread_;
 };
 

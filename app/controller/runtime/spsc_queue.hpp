@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <type_traits>
 
+#include "../../link/include/exotune/link/notifier.hpp"
 #include "../../link/include/exotune/link/spsc_queue.hpp"
 
 namespace exotune::runtime {
@@ -18,6 +19,9 @@ namespace exotune::runtime {
 // loop's telemetry and recording queues and the link's are the same code.
 template <class T, std::size_t Capacity>
 using SpscQueue = link::SpscQueue<T, Capacity>;
+// The futex word a producer bumps after a push so its consumer sleeps until then
+// (wait-free for the producer: one FUTEX_WAKE only while the consumer sleeps).
+using link::Notifier;
 
 // The latest value of a trivially copyable struct, written by one thread (the loop,
 // wait-free) and read by others (status requests): a triple buffer. Readers serialise

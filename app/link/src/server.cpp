@@ -12,7 +12,8 @@
 #include "convert.hpp"
 #include "dds_util.hpp"
 #include "exotune/link/latest_value.hpp"
-#include "notifier.hpp"
+#include "exotune/link/notifier.hpp"
+#include "trace.hpp"
 
 namespace exotune::link {
 
@@ -53,7 +54,7 @@ struct LinkServer::Impl {
 
   TelemetryQueue tel_queue;
   LatestValue<DeviceStatus> status_box;
-  detail::Notifier wake;
+  Notifier wake;
   std::atomic<bool> stop{false};
   std::atomic<bool> status_dirty{true};
 
@@ -381,26 +382,35 @@ struct LinkServer::Impl {
 
   // --- tx: telemetry, status, parameters ---------------------------------------------
 
+  // The tx thread's, or PublishTelemetry's caller's (one producer: batch is theirs).
+  std::uint64_t batch = 0;
+  void WriteTelemetry(const TelemetrySample& s, exotune_msgs_Telemetry* tm) {
+    detail::ToMsg(opt.device_id, s, tm);
+    dds_write(w_tel.get(), tm);
+    auto& tr = detail::StageTrace::Get();
+    if (tr.on()) tr.Note("written", s.seq, MonotonicUs());
+    if (opt.telemetry_batch > 1 && ++batch % static_cast<std::uint64_t>(opt.telemetry_batch) == 0)
+      dds_write_flush(w_tel.get());
+    std::lock_guard lock(mu);
+    ++stats.telemetry_published;
+  }
+
   void TxLoop() {
     PublishParams(opt.initial_params, opt.initial_params_version, 0, MonotonicUs());
     DeviceStatus loop_status;  // latest from the loop
     DeviceStatus published;
     bool have_published = false;
-    std::uint64_t seq = 0, last_pub_us = 0, batch = 0;
+    std::uint64_t seq = 0, last_pub_us = 0;
     exotune_msgs_Telemetry tm{};
     while (!stop.load()) {
       const std::uint32_t seen_value = wake.value();
       TelemetrySample s;
       bool any = false;
       while (tel_queue.TryPop(&s)) {
-        detail::ToMsg(opt.device_id, s, &tm);
-        dds_write(w_tel.get(), &tm);
+        auto& tr = detail::StageTrace::Get();
+        if (tr.on()) tr.Note("txpop", s.seq, MonotonicUs());
+        WriteTelemetry(s, &tm);
         any = true;
-        if (opt.telemetry_batch > 1 &&
-            ++batch % static_cast<std::uint64_t>(opt.telemetry_batch) == 0)
-          dds_write_flush(w_tel.get());
-        std::lock_guard lock(mu);
-        ++stats.telemetry_published;
       }
       if (status_box.Load(&loop_status)) {
         std::lock_guard lock(mu);
@@ -493,12 +503,31 @@ LinkServer::~LinkServer() {
 }
 
 bool LinkServer::PushTelemetry(const TelemetrySample& s) noexcept {
+  auto& tr = detail::StageTrace::Get();
+  if (tr.on()) {
+    tr.Note("tick", s.seq, s.t_sample_us);
+    tr.Note("push", s.seq, MonotonicUs());
+  }
   const bool ok = impl_->tel_queue.TryPush(s);
   impl_->wake.Notify();
   return ok;
 }
 
-void LinkServer::UpdateStatus(const DeviceStatus& s) noexcept { impl_->status_box.Store(s); }
+void LinkServer::UpdateStatus(const DeviceStatus& s) noexcept {
+  impl_->status_box.Store(s);
+  // The tx thread publishes a change at once; with PublishTelemetry nothing else wakes it.
+  impl_->wake.Notify();
+}
+
+void LinkServer::PublishTelemetry(const TelemetrySample& s) noexcept {
+  auto& tr = detail::StageTrace::Get();
+  if (tr.on()) {
+    tr.Note("tick", s.seq, s.t_sample_us);
+    tr.Note("push", s.seq, MonotonicUs());
+  }
+  exotune_msgs_Telemetry tm{};
+  impl_->WriteTelemetry(s, &tm);
+}
 
 LinkServer::Stats LinkServer::stats() const {
   std::lock_guard lock(impl_->mu);

@@ -124,8 +124,16 @@ class LinkServer {
   // Queues one tick's telemetry and wakes the tx thread. False when the queue is full
   // (counted in Status.telemetry_dropped).
   bool PushTelemetry(const TelemetrySample& s) noexcept;
-  // The loop's latest status (call every tick or on change).
+  // The loop's latest status (call every tick or on change); wakes the tx thread.
   void UpdateStatus(const DeviceStatus& s) noexcept;
+
+  // --- a non-real-time producer thread (it calls DDS) ---
+  // Writes one sample now, in the caller's thread, instead of queueing it for the tx
+  // thread: one thread wake-up fewer on the telemetry path, for a producer that already
+  // is a thread of its own (the daemon's TelemetryBridge, app/link/README.md "Measured").
+  // Samples from here and from PushTelemetry must not be mixed (their order is not
+  // defined). Never from the RT thread.
+  void PublishTelemetry(const TelemetrySample& s) noexcept;
 
   // --- any thread ---
   struct Stats {

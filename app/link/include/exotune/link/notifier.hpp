@@ -1,6 +1,13 @@
 // Wake-up from the RT thread to a link thread without a lock: a futex word.
 // Notify() is an atomic increment plus, only when someone sleeps, one FUTEX_WAKE system
 // call (non-blocking; what a condition-variable signal costs, without the mutex).
+// Header-only, no DDS: the daemon's loop signals its telemetry bridge with it too.
+//
+//   producer (any thread, RT included): queue.TryPush(x); notifier.Notify();
+//   consumer: const auto seen = n.value(); drain the queue; n.WaitFor(seen, timeout);
+//
+// @note Thread safety: any number of notifiers; waiters compare against the value they
+// read before draining, so a Notify() between the drain and the wait is never lost.
 #pragma once
 
 #include <linux/futex.h>
@@ -12,7 +19,7 @@
 #include <chrono>
 #include <cstdint>
 
-namespace exotune::link::detail {
+namespace exotune::link {
 
 class Notifier {
  public:
@@ -42,4 +49,4 @@ class Notifier {
   std::atomic<std::uint32_t> waiters_{0};
 };
 
-}  // namespace exotune::link::detail
+}  // namespace exotune::link
