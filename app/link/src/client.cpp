@@ -12,6 +12,7 @@
 
 #include "convert.hpp"
 #include "dds_util.hpp"
+#include "trace.hpp"
 
 namespace exotune::link {
 
@@ -177,6 +178,33 @@ struct LinkClient::Impl {
     }
   }
 
+  // On Cyclone's receive thread (the telemetry reader's data-available listener, which
+  // may run before r_tel is assigned: hence the reader as an argument).
+  void TakeTelemetry(dds_entity_t reader) {
+    TakeAll<exotune_msgs_Telemetry>(
+        reader, "telemetry", [&](const exotune_msgs_Telemetry& m, const dds_sample_info_t& i) {
+          const std::uint64_t t_rx = MonotonicUs();
+          detail::StageTrace::Get().Note("rx", m.seq, t_rx);
+          TelemetrySample s;
+          detail::FromMsg(m, &s);
+          std::function<void(const std::string&, const TelemetrySample&, std::uint64_t)> cb;
+          TelemetryRing* ring;
+          {
+            std::lock_guard lock(mu);
+            instance_device[i.instance_handle] = m.device_id;
+            auto& r = rings[m.device_id];
+            if (!r) r = std::make_unique<TelemetryRing>(opt.telemetry_capacity);
+            ring = r.get();
+            DeviceInfo& d = Dev(m.device_id);
+            // Telemetry alone does not revive a device marked lost: status comes first.
+            if (d.alive) d.last_seen = Clock::now();
+            cb = tel_cb;
+          }
+          ring->Push(s);
+          if (cb) cb(m.device_id, s, t_rx);
+        });
+  }
+
   void RxLoop() {
     while (!stop.load()) {
       dds_waitset_wait(ws.get(), nullptr, 0, DDS_MSECS(20));
@@ -201,28 +229,6 @@ struct LinkClient::Impl {
               cv.notify_all();
             });
       }
-      TakeAll<exotune_msgs_Telemetry>(
-          r_tel.get(), "telemetry",
-          [&](const exotune_msgs_Telemetry& m, const dds_sample_info_t& i) {
-            const std::uint64_t t_rx = MonotonicUs();
-            TelemetrySample s;
-            detail::FromMsg(m, &s);
-            std::function<void(const std::string&, const TelemetrySample&, std::uint64_t)> cb;
-            TelemetryRing* ring;
-            {
-              std::lock_guard lock(mu);
-              instance_device[i.instance_handle] = m.device_id;
-              auto& r = rings[m.device_id];
-              if (!r) r = std::make_unique<TelemetryRing>(opt.telemetry_capacity);
-              ring = r.get();
-              DeviceInfo& d = Dev(m.device_id);
-              // Telemetry alone does not revive a device marked lost: status comes first.
-              if (d.alive) d.last_seen = Clock::now();
-              cb = tel_cb;
-            }
-            ring->Push(s);
-            if (cb) cb(m.device_id, s, t_rx);
-          });
       if (r_ack) {
         TakeAll<exotune_msgs_Ack>(r_ack.get(), "ack",
                                   [&](const exotune_msgs_Ack& m, const dds_sample_info_t&) {
@@ -267,7 +273,16 @@ LinkClient::LinkClient(const ClientOptions& options) : impl_(std::make_unique<Im
   const LinkOptions& lo = options.link;
   m.t_tel = detail::CreateTopic(pp, TopicRole::kTelemetry);
   m.t_status = detail::CreateTopic(pp, TopicRole::kStatus);
-  m.r_tel = detail::CreateReader(pp, m.t_tel.get(), TopicRole::kTelemetry, lo);
+  // Telemetry is taken on Cyclone's receive thread, the moment it is delivered (the
+  // writer's default QoS gets synchronous delivery): a hand-over to the rx thread
+  // through the waitset cost a wake-up, p50 about 50 µs and p99 over 300 µs on this
+  // host (app/link/README.md "Measured").
+  dds_listener_t* tel_listener = dds_create_listener(&m);
+  dds_lset_data_available(tel_listener, [](dds_entity_t reader, void* arg) {
+    static_cast<Impl*>(arg)->TakeTelemetry(reader);
+  });
+  m.r_tel = detail::CreateReader(pp, m.t_tel.get(), TopicRole::kTelemetry, lo, tel_listener);
+  dds_delete_listener(tel_listener);
   m.r_status = detail::CreateReader(pp, m.t_status.get(), TopicRole::kStatus, lo);
   if (options.role == ClientRole::kConsole) {
     m.t_params = detail::CreateTopic(pp, TopicRole::kParams);
@@ -280,7 +295,7 @@ LinkClient::LinkClient(const ClientOptions& options) : impl_(std::make_unique<Im
   m.ws = Entity(detail::Check(dds_create_waitset(pp), "dds_create_waitset"));
   m.guard = Entity(detail::Check(dds_create_guardcondition(pp), "dds_create_guardcondition"));
   detail::Check(dds_waitset_attach(m.ws.get(), m.guard.get(), 0), "dds_waitset_attach");
-  for (const Entity* r : {&m.r_tel, &m.r_status, &m.r_params, &m.r_ack}) {
+  for (const Entity* r : {&m.r_status, &m.r_params, &m.r_ack}) {  // telemetry: the listener
     if (!*r) continue;
     m.conds.emplace_back(detail::Check(dds_create_readcondition(r->get(), DDS_ANY_STATE),
                                        "dds_create_readcondition"));

@@ -43,7 +43,8 @@ struct ClientOptions {
   std::chrono::milliseconds stale_after{600};
 };
 
-// Telemetry of one device: a fixed ring, newest last. Filled by the client's rx thread.
+// Telemetry of one device: a fixed ring, newest last. Filled on Cyclone's receive thread
+// (the telemetry reader's listener).
 class TelemetryRing {
  public:
   explicit TelemetryRing(std::size_t capacity);
@@ -58,7 +59,7 @@ class TelemetryRing {
   std::size_t CopySince(std::uint64_t after_seq, std::vector<TelemetrySample>* out) const;
   Stats stats() const;
   std::size_t capacity() const;
-  void Push(const TelemetrySample& s);  // rx thread
+  void Push(const TelemetrySample& s);  // the receive thread
 
  private:
   struct Impl;
@@ -110,8 +111,10 @@ class LinkClient {
                std::chrono::milliseconds timeout) const;
   // The device's telemetry ring (created on its first sample), or nullptr.
   const TelemetryRing* Telemetry(const std::string& device_id) const;
-  // Called on the rx thread for every telemetry sample, with the local receive time
-  // (CLOCK_MONOTONIC us; on one host comparable to t_sample_us). For the bench and tests.
+  // Called for every telemetry sample, with the local receive time (CLOCK_MONOTONIC us;
+  // on one host comparable to t_sample_us), on Cyclone's receive thread, the moment the
+  // sample is delivered: keep it short and do not call the link from it (a slow callback
+  // delays every sample of this participant). For the bench and tests.
   void SetTelemetryCallback(
       std::function<void(const std::string& device_id, const TelemetrySample&, std::uint64_t)> cb);
 
