@@ -272,19 +272,28 @@ TEST(Daemon, RecordedInputsReplayBitForBit) {
   std::filesystem::remove_all(dir);
 }
 
-// Runs the daemon with --commands, writing each (delay before it [ms], command) to its
+std::string ReadAll(const std::string& path);
+
+// Runs the daemon with ARGS and writes SCRIPT's commands (after each one's delay) to its
 // stdin in turn; returns its exit status (-1 if it did not exit normally). Its stdout
 // (the replies) goes to DIR/cmd.out.
+//
+// Sequenced on the daemon's answers, not on sleeps alone: after a command that replies
+// (`start: accepted ...`) the next waits for that reply, and a step "wait TEXT" sends
+// `status` every 50 ms until a status line contains TEXT (e.g. "wait state=ready" after a
+// stop: its ramp takes 0.5 s after the reply). Each wait gives up after 10 s, and the
+// test's own assertions then say what did not happen.
 int RunWithCommands(const std::string& dir, const std::vector<std::string>& args,
                     const std::vector<std::pair<int, std::string>>& script) {
   int in[2];
   if (pipe(in) != 0) return -1;
+  const std::string out_path = dir + "/cmd.out";
   const pid_t pid = fork();
   if (pid == 0) {
     dup2(in[0], 0);
     close(in[0]);
     close(in[1]);
-    const int out = open((dir + "/cmd.out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int out = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     const int err = open((dir + "/cmd.err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     dup2(out, 1);
     dup2(err, 2);
@@ -295,10 +304,32 @@ int RunWithCommands(const std::string& dir, const std::vector<std::string>& args
     _exit(127);
   }
   close(in[0]);
+  auto send = [&](const std::string& cmd) {
+    const std::string line = cmd + "\n";
+    return write(in[1], line.data(), line.size()) == static_cast<ssize_t>(line.size());
+  };
+  // Waits until the output after `from` has a line containing `what`; polls `status`
+  // meanwhile when asked to. Returns false after 10 s.
+  auto await = [&](std::size_t from, const std::string& what, bool poll_status) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (std::chrono::steady_clock::now() < until) {
+      if (poll_status && !send("status")) return false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      const std::string out = ReadAll(out_path);
+      if (out.size() > from && out.find(what, from) != std::string::npos) return true;
+    }
+    return false;
+  };
   for (const auto& [delay_ms, cmd] : script) {
     std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
-    const std::string line = cmd + "\n";
-    if (write(in[1], line.data(), line.size()) != static_cast<ssize_t>(line.size())) break;
+    const std::size_t from = ReadAll(out_path).size();
+    if (cmd.rfind("wait ", 0) == 0) {
+      await(from, cmd.substr(5), true);
+      continue;
+    }
+    if (!send(cmd)) break;
+    const std::string word = cmd.substr(0, cmd.find(' '));
+    if (word != "status" && word != "quit") await(from, word + ": ", false);
   }
   close(in[1]);
   int st = 0;
@@ -475,10 +506,12 @@ TEST(Daemon, RecordedInputsReplayBitForBitThroughParameterChangesStopsAndClears)
                        "--overrun-fault-ms", "500"},
                       {{2500, "params " + dir + "/live.json"},
                        {1000, "stop"},
-                       {1000, "params " + dir + "/cutoff.json"},
+                       {0, "wait state=ready"},  // the stop's ramp is over
+                       {0, "params " + dir + "/cutoff.json"},
                        {500, "start"},
                        {1000, "estop"},
                        {500, "clear"},
+                       {0, "wait state=ready"},
                        {300, "start"}});
   ASSERT_EQ(rc, 0) << ReadAll(dir + "/cmd.err");
   const std::string replies = ReadAll(dir + "/cmd.out");
