@@ -281,8 +281,9 @@ std::string ReadAll(const std::string& path);
 // Sequenced on the daemon's answers, not on sleeps alone: after a command that replies
 // (`start: accepted ...`) the next waits for that reply, and a step "wait TEXT" sends
 // `status` every 50 ms until a status line contains TEXT (e.g. "wait state=ready" after a
-// stop: its ramp takes 0.5 s after the reply). Each wait gives up after 10 s, and the
-// test's own assertions then say what did not happen.
+// stop: its ramp takes 0.5 s after the reply). An `error: ` line answers a command too.
+// Each wait gives up after 10 s, and the test's own assertions then say what did not
+// happen.
 int RunWithCommands(const std::string& dir, const std::vector<std::string>& args,
                     const std::vector<std::pair<int, std::string>>& script) {
   int in[2];
@@ -310,13 +311,19 @@ int RunWithCommands(const std::string& dir, const std::vector<std::string>& args
   };
   // Waits until the output after `from` has a line containing `what`; polls `status`
   // meanwhile when asked to. Returns false after 10 s.
+  // A daemon that exited makes a write fail (EPIPE), not kill the test.
+  signal(SIGPIPE, SIG_IGN);
   auto await = [&](std::size_t from, const std::string& what, bool poll_status) {
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
     while (std::chrono::steady_clock::now() < until) {
       if (poll_status && !send("status")) return false;
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
       const std::string out = ReadAll(out_path);
-      if (out.size() > from && out.find(what, from) != std::string::npos) return true;
+      if (out.size() <= from) continue;
+      // The command's reply, or the error line of one the daemon could not parse.
+      if (out.find(what, from) != std::string::npos ||
+          out.find("error: ", from) != std::string::npos)
+        return true;
     }
     return false;
   };
