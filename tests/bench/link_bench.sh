@@ -33,6 +33,15 @@ cleanup() { [ -n "$DEV_PID" ] && kill "$DEV_PID" 2>/dev/null; wait 2>/dev/null; 
 trap cleanup EXIT
 bash "$HERE/../../app/link/make-dev-pki.sh" "$WORK/pki" 2>/dev/null
 DOMAIN=$((200 + RANDOM % 30))
+# The console's Cyclone receive thread (it delivers the telemetry) at SCHED_FIFO 50 when
+# this user may (root, or an rtprio limit), as the daemon's loop and bridge are; under the
+# machine's load its wake-up was most of what was left of the tail (app/link/README.md
+# "Measured"). LINK_BENCH_CONSOLE_RT=0: a normal thread.
+CLI_RT=""
+if [ "${LINK_BENCH_CONSOLE_RT:-1}" != 0 ] && chrt -f 1 true 2>/dev/null; then
+  CLI_RT="--receive-priority 50"
+fi
+echo "[link_bench] console receive thread: ${CLI_RT:-normal}" >&2
 
 # run_case NAME DEVICE_FLAGS CLIENT_FLAGS SCRIPT -> client output in $WORK/NAME.out
 run_case() {
@@ -45,7 +54,7 @@ run_case() {
     >"$WORK/$name.dev" 2>"$WORK/$name.dev.err" &
   DEV_PID=$!
   # shellcheck disable=SC2086
-  printf '%s\nquit\n' "$script" | "$CLI" --domain "$DOMAIN" --pki "$WORK/pki" $cflags \
+  printf '%s\nquit\n' "$script" | "$CLI" --domain "$DOMAIN" --pki "$WORK/pki" $CLI_RT $cflags \
     >"$WORK/$name.out" 2>"$WORK/$name.err" || true
   kill "$DEV_PID" 2>/dev/null || true
   wait "$DEV_PID" 2>/dev/null || true

@@ -2,7 +2,10 @@
 // driven line by line on stdin; one answer line per request on stdout.
 //
 //   exotune_link_test_client --domain N (--pki DIR | --no-security) [--identity console]
-//       [--observer] [--best-effort] [--cert FILE --key FILE]
+//       [--observer] [--best-effort] [--cert FILE --key FILE] [--receive-priority N]
+// --receive-priority N: Cyclone's receive thread (it delivers the telemetry) and timed-
+// event thread at SCHED_FIFO N when permitted (LinkOptions::dds_thread_fifo_priority).
+// For the link bench (app/link/README.md "Measured").
 // Prints "READY console_id=..." once the client runs, or "ERROR what" and exits 3.
 //
 // Requests (DEV = device id, MS = milliseconds):
@@ -150,6 +153,7 @@ int main(int argc, char** argv) {
   int domain = -1;
   std::string pki, identity = "console", cert, key;
   bool no_security = false, observer = false, best_effort = false;
+  int receive_priority = 0;
   for (int i = 1; i < argc; ++i) {
     const std::string k = argv[i];
     auto val = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
@@ -169,6 +173,8 @@ int main(int argc, char** argv) {
       key = val();
     else if (k == "--best-effort")
       best_effort = true;
+    else if (k == "--receive-priority")
+      receive_priority = std::stoi(val());
     else {
       std::fprintf(stderr, "unknown option %s\n", k.c_str());
       return 2;
@@ -177,7 +183,7 @@ int main(int argc, char** argv) {
   if (domain < 0 || (!no_security && pki.empty())) {
     std::fprintf(stderr,
                  "usage: exotune_link_test_client --domain N (--pki DIR | --no-security) "
-                 "[--identity NAME] [--observer] [--best-effort]\n");
+                 "[--identity NAME] [--observer] [--best-effort] [--receive-priority N]\n");
     return 2;
   }
   link::ClientOptions co;
@@ -188,6 +194,7 @@ int main(int argc, char** argv) {
     if (!key.empty()) co.link.security->private_key = key;
   }
   co.link.telemetry_reliable = !best_effort;
+  if (receive_priority > 0) co.link.dds_thread_fifo_priority = receive_priority;
   co.role = observer ? link::ClientRole::kObserver : link::ClientRole::kConsole;
   std::unique_ptr<link::LinkClient> client;
   try {

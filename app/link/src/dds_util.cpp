@@ -1,5 +1,7 @@
 #include "dds_util.hpp"
 
+#include <pthread.h>
+#include <sched.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -7,6 +9,7 @@
 #include <cstdlib>
 #include <map>
 #include <mutex>
+#include <thread>
 
 #include "exotune_link.h"
 
@@ -53,6 +56,18 @@ std::map<std::uint32_t, DomainEntry> g_domains;
 
 std::string Ms(std::chrono::milliseconds ms) { return std::to_string(ms.count()) + "ms"; }
 
+// Whether a thread of this process may take SCHED_FIFO at `priority` (Cyclone would
+// otherwise fail to start the domain): asked by a thread of its own.
+bool FifoPermitted(int priority) {
+  bool ok = false;
+  std::thread([&] {
+    sched_param sp{};
+    sp.sched_priority = priority;
+    ok = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
+  }).join();
+  return ok;
+}
+
 }  // namespace
 
 DomainRef::DomainRef(std::uint32_t domain_id, const LinkOptions& opts) : id_(domain_id) {
@@ -63,7 +78,17 @@ DomainRef::DomainRef(std::uint32_t domain_id, const LinkOptions& opts) : id_(dom
   // The participant lease is what a peer uses to declare us gone (kill -9, cut link).
   std::string xml = "<CycloneDDS><Domain Id=\"any\"><Discovery><LeaseDuration>" +
                     Ms(opts.participant_lease) + "</LeaseDuration></Discovery>" +
-                    opts.extra_domain_xml + "</Domain></CycloneDDS>";
+                    opts.extra_domain_xml;
+  if (const int prio = opts.dds_thread_fifo_priority.value_or(0); prio > 0 && FifoPermitted(prio)) {
+    xml += "<Internal><MultipleReceiveThreads>false</MultipleReceiveThreads></Internal><Threads>";
+    for (const char* t : {"recv", "tev"}) {
+      xml += std::string("<Thread Name=\"") + t +
+             "\"><Scheduling><Class>realtime</Class><Priority>" + std::to_string(prio) +
+             "</Priority></Scheduling></Thread>";
+    }
+    xml += "</Threads>";
+  }
+  xml += "</Domain></CycloneDDS>";
   std::string config;
   if (const char* env = std::getenv("CYCLONEDDS_URI"); env != nullptr && env[0] != '\0')
     config = std::string(env) + ",";

@@ -36,10 +36,14 @@ bool SameGuid(const dds_guid_t& a, const dds_guid_t& b) {
 }  // namespace
 
 struct LinkServer::Impl {
+  static LinkOptions WithDeviceDefaults(LinkOptions l) {
+    if (!l.dds_thread_fifo_priority) l.dds_thread_fifo_priority = 50;  // options.hpp
+    return l;
+  }
   Impl(const ServerOptions& o, CommandSink& s)
       : opt(o),
         sink(s),
-        domain(o.link.domain_id, o.link),
+        domain(o.link.domain_id, WithDeviceDefaults(o.link)),
         accepted_params(o.initial_params),
         accepted_version(o.initial_params_version) {}
 

@@ -44,6 +44,15 @@ struct LinkOptions {
   bool telemetry_reliable = true;
   // Extra Cyclone XML inserted inside <Domain> (e.g. <General><Interfaces>...), or "".
   std::string extra_domain_xml;
+  // Cyclone's receive thread (one: MultipleReceiveThreads off, the configuration cannot
+  // name "recvUC") and its timed-event thread "tev" at SCHED_FIFO this priority, when
+  // the process may (CAP_SYS_NICE, rtprio; else they stay normal threads). nullopt: the
+  // role's default, 50 for LinkServer (below the daemon's loop at 80, beside its bridge)
+  // and normal threads for LinkClient; 0: normal threads. Under load a normal receive
+  // thread holding the telemetry writer's lock (acknowledgements) made dds_write wait
+  // ~3 ms, and the console's made delivery wait (app/link/README.md "Measured"). The
+  // first participant of a domain in the process decides.
+  std::optional<int> dds_thread_fifo_priority;
 };
 
 }  // namespace exotune::link
