@@ -582,6 +582,14 @@ int RunDaemon(int argc, char** argv) {
     j["torque_clamped"] = s.torque_clamped;
     j["torque_limit_Nm"] = s.torque_limit_Nm;
     j["can_passive_events"] = s.can_passive_events;
+    nlohmann::ordered_json imus = nlohmann::ordered_json::array();
+    for (const auto& m : s.imu) {
+      imus.push_back({{"samples", m.samples},
+                      {"rejected", m.rejected},
+                      {"out_of_order", m.out_of_order},
+                      {"mismatched", m.mismatched}});
+    }
+    j["imus"] = imus;  // left, right, torso
     if (recorder) {
       j["rows_recorded"] = recorder->rows_written();
       j["replayable_rows"] = s.replayable_rows;

@@ -64,7 +64,7 @@ exotune_add_test(NAME exotune_test_device_sim
 # lifecycle, commands and every fault reaction checked on the CAN frames sent.
 if(TARGET exotune_runtime)
   exotune_add_test(NAME exotune_test_device_runtime
-    SOURCES runtime_test.cpp scenario_test.cpp drivers_test.cpp
+    SOURCES runtime_test.cpp scenario_test.cpp drivers_test.cpp sim_rig_test.cpp
     LIBS exotune_runtime
     LABELS "sim")
 endif()

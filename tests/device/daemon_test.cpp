@@ -58,6 +58,13 @@ TEST(Daemon, SimRunForADurationExitsZeroAndWritesStatistics) {
   EXPECT_EQ(j["final_state"], "stopped");
   EXPECT_EQ(j["fault"], 0);
   EXPECT_TRUE(j["motors_exited"].get<bool>());
+  ASSERT_EQ(j["imus"].size(), 3u) << j.dump();
+  for (const auto& imu : j["imus"]) {
+    EXPECT_GT(imu["samples"].get<int>(), 450) << imu.dump();
+    EXPECT_EQ(imu["rejected"], 0) << imu.dump();
+    EXPECT_EQ(imu["out_of_order"], 0) << imu.dump();
+    EXPECT_EQ(imu["mismatched"], 0) << imu.dump();
+  }
   std::filesystem::remove_all(dir);
 }
 

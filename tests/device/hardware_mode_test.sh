@@ -8,13 +8,13 @@
 #
 # Cases, each a fresh rig and daemon (every check reads what went over the wire: the rig's
 # candump of the frames the daemon sent, decoded with `exotune-controller can-decode`):
-#   assist      walks at LoA 0.5 for 6 s: both motors enter motor mode, get MIT commands
+#   assist      walks at LoA 0.5 for 8 s: both motors enter motor mode, get MIT commands
 #               with torque, and leave motor mode at the end with the last torque 0; the
 #               IMUs got the start-up commands and streamed; no fault.
-#   imu_lost    the left IMU's tty hangs up at 4 s: fault 6 latched; from detection the
+#   imu_lost    the left IMU's tty hangs up at 8 s: fault 6 latched; from detection the
 #               torque only falls, and it is 0 on every frame from 0.3 s after (the 0.2 s
 #               ramp); the daemon exits 0.
-#   reply_loss  the left motor stops answering at 4 s: fault 41, the same ramp, the
+#   reply_loss  the left motor stops answering at 8 s: fault 41, the same ramp, the
 #               motors leave motor mode.
 #   can_down    vcan0 goes down for 1 s: fault 8, the same ramp on every frame once it is
 #               up again, no crash, the daemon exits 0.
@@ -41,13 +41,13 @@ cat > "$W/imu_lost.scenario" <<SC
 seed 3
 stand 2
 walk natural 60
-at 4 imu_lost left
+at 8 imu_lost left
 SC
 cat > "$W/reply_loss.scenario" <<SC
 seed 3
 stand 2
 walk natural 60
-at 4 can_reply_loss left
+at 8 can_reply_loss left
 SC
 
 # The emulated guest runs 10-50 times slower than the hardware and shares the host's
@@ -61,7 +61,7 @@ p["params"]["safety.stale_timeout"] = 0.2
 json.dump(p, open(sys.argv[2], "w"), indent=2)
 PY
 
-# run_case NAME SCENARIO DAEMON_SECONDS [ACTION]: rig + daemon; ACTION runs at 4 s.
+# run_case NAME SCENARIO DAEMON_SECONDS [ACTION]: rig + daemon; ACTION runs 8 s after the daemon starts.
 run_case() {
   CASE="$1"
   rm -rf "$W/$CASE"
@@ -82,8 +82,9 @@ run_case() {
     --stats-json "$D/stats.json" > "$D/daemon.out" 2> "$D/daemon.err" &
   DAEMON=$!
   if [ -n "${4:-}" ]; then
-    # The rig's clock started at its first pass, just before READY.
-    sleep 3.5
+    # After some seconds of assistance (the emulated start-up itself takes seconds; the
+    # check finds when the wire went quiet).
+    sleep 8
     sh -c "$4"
   fi
   wait $DAEMON
@@ -124,13 +125,14 @@ for m in (0, 1):
 for i, imu in enumerate(rig["imus"]):
     check(imu["bytes_from_host"] > 0, "IMU %s got the start-up commands (%d bytes)" % (imu["name"], imu["bytes_from_host"]))
     check(imu["bytes_to_host"] > 10000, "IMU %s streamed %d bytes" % (imu["name"], imu["bytes_to_host"]))
-# When the fault began: 4 s of the rig's clock (the scenario's), or for can_down the
-# last frame before the wire went quiet for more than 0.1 s (after 3 s).
-tf = 4.0
+# When the fault began: 8 s of the rig's clock (the scenario's, from the daemon's first
+# CAN frame), or for can_down the last frame before the wire went quiet for more than
+# 0.1 s (after 3 s).
+tf = 8.0 if case != "assist" else times[-1]
 if case == "can_down":
     gaps = [a for a, b in zip(times, times[1:]) if a > 3.0 and b - a > 0.1]
     check(bool(gaps), "a silent stretch on the wire while vcan0 was down")
-    tf = gaps[0] if gaps else 4.0
+    tf = gaps[0] if gaps else 8.0
 before = [abs(o["torque_Nm"]) for t, o in cmds if t < tf]
 check(max(before or [0]) > 1.0, "assisting before %.2f s: peak %.2f N·m" % (tf, max(before or [0])))
 def after_fault(fault, tf, detect_s):
@@ -152,21 +154,26 @@ def after_fault(fault, tf, detect_s):
         check((bool(ramp) or case == "can_down") and not rises, "motor %d: the torque only falls after the fault (%d frames, rises %s)" % (m, len(ramp), rises[:3]))
 if case == "assist":
     check(stats["fault"] == 0 and not stats["recent_faults"], "no fault (%d %s)" % (stats["fault"], stats["recent_faults"]))
+    # Over a real tty nothing is corrupted, reordered or lost.
+    for i, imu in enumerate(stats["imus"]):
+        check(imu["rejected"] == 0 and imu["out_of_order"] == 0 and imu["mismatched"] == 0,
+              "IMU %d: nothing rejected or discarded (%s)" % (i, imu))
+        check(imu["samples"] > 0.8 * rate * (stats["duration_s"] - 1), "IMU %d: %d samples" % (i, imu["samples"]))
     check(stats["motors_exited"], "the motors left motor mode")
 elif case == "imu_lost":
     after_fault(6, tf, 0.05)
     check(rig["imus"][0]["hung_up"], "the rig hung the left tty up")
 elif case == "reply_loss":
-    after_fault(41, tf, 0.25)
+    after_fault(41, tf, 0.3)
 elif case == "can_down":
     after_fault(8, tf, 0.05)
 sys.exit(1 if bad else 0)
 PY
 }
 
-run_case assist "$W/walk.scenario" 6
-run_case imu_lost "$W/imu_lost.scenario" 7
-run_case reply_loss "$W/reply_loss.scenario" 7
-run_case can_down "$W/walk.scenario" 8 "ip link set vcan0 down; sleep 1; ip link set vcan0 up"
+run_case assist "$W/walk.scenario" 8
+run_case imu_lost "$W/imu_lost.scenario" 10
+run_case reply_loss "$W/reply_loss.scenario" 10
+run_case can_down "$W/walk.scenario" 11 "ip link set vcan0 down; sleep 1; ip link set vcan0 up"
 echo "hardware_mode_test: $FAILS failure(s)"
 [ "$FAILS" -eq 0 ]

@@ -962,6 +962,8 @@ void DeviceRuntime::PublishStatus(std::uint64_t now_us) noexcept {
     m.age_ms = imu.latest().seq > 0 ? double(now_us - last_sample_us_[i]) * 1e-3 : 0.0;
     m.samples = imu.counters().samples;
     m.rejected = imu.counters().rejected_stretches;
+    m.out_of_order = imu.counters().out_of_order;
+    m.mismatched = imu.counters().mismatched;
     m.offset_rad = cfg_.mounting[i].offset_rad;
     m.imu_base_rate_hz = imu_startup_[i].imu_base_rate_hz;
     m.filter_base_rate_hz = imu_startup_[i].filter_base_rate_hz;

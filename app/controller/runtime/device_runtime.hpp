@@ -236,6 +236,9 @@ struct ImuStatus {
   bool port_lost = false;
   double age_ms = 0.0;  // since the last sample
   std::uint64_t samples = 0, rejected = 0;
+  // Packets discarded unused (ImuCounters): time not after the last sample's, or a filter
+  // packet from another instant than its sensor packet.
+  std::uint64_t out_of_order = 0, mismatched = 0;
   double offset_rad = 0.0;  // calibrated mounting offset in use
   // Read at start-up (Get Base Rate) and the decimations sent for them.
   std::uint16_t imu_base_rate_hz = 0, filter_base_rate_hz = 0;

@@ -36,11 +36,11 @@ void SimRig::Note(const device::CanFrame& f, double t_s) {
 }
 
 void SimRig::Pump(std::uint64_t now_us) {
-  if (!started_) {
-    started_ = true;
-    t0_us_ = now_us;
-  }
-  const double t_s = double(now_us - t0_us_) * 1e-6;
+  // The wearer's clock (the scenario's times, the candump's) starts at the host's first
+  // CAN frame, when its loop activates the motors: a scenario's faults fall at the same
+  // point of a session however long the host's start-up took. Until then the GX5s answer
+  // the start-up commands but do not stream.
+  const double t_s = started_ ? double(now_us - t0_us_) * 1e-6 : 0.0;
   device::CanBus* host = world_->host_can();
   const auto now = device::Deadline::Now();
 
@@ -55,6 +55,10 @@ void SimRig::Pump(std::uint64_t now_us) {
           st.code != device::StatusCode::kBusErrorPassive && st.code != device::StatusCode::kBusOff)
         break;  // the wire itself failed (interface down): try again next pass
       continue;
+    }
+    if (!started_) {
+      started_ = true;
+      t0_us_ = now_us;
     }
     Note(f, t_s);
     if (observer_) observer_(f, true, t_s);
@@ -71,6 +75,17 @@ void SimRig::Pump(std::uint64_t now_us) {
     }
   }
 
+  if (!started_) {  // the start-up commands' replies only
+    for (std::size_t i = 0; i < 3; ++i) {
+      std::size_t n = 0;
+      while (!imus_[i]->hung_up() && world_->imu_port(int(i))->Read(buf, &n, now).ok() && n > 0) {
+        std::size_t written = 0;
+        imus_[i]->WriteSome({buf.data(), n}, &written);
+        stats_.imu_bytes_to_host[i] += written;
+      }
+    }
+    return;
+  }
   world_->Advance(now_us);
 
   // The motors' replies onto the wire. The simulator's controller error frames stand
@@ -89,23 +104,26 @@ void SimRig::Pump(std::uint64_t now_us) {
   }
   // The GX5s' samples and replies onto their ttys.
   for (std::size_t i = 0; i < 3; ++i) {
-    if (imus_[i]->hung_up()) continue;
-    std::size_t n = 0;
+    device::sim::PtyWire& tty = *imus_[i];
+    std::vector<std::uint8_t>& pending = pending_[i];
     for (;;) {
-      const device::Status st = world_->imu_port(int(i))->Read(buf, &n, now);
-      if (st.code == device::StatusCode::kClosed) {  // imu_lost: unplug it for real
-        imus_[i]->HangUp();
-        stats_.imu_hung_up[i] = true;
-        break;
+      if (tty.hung_up()) break;
+      if (pending.empty()) {
+        std::size_t n = 0;
+        const device::Status st = world_->imu_port(int(i))->Read(buf, &n, now);
+        if (st.code == device::StatusCode::kClosed) {  // imu_lost: unplug it for real
+          tty.HangUp();
+          stats_.imu_hung_up[i] = true;
+          break;
+        }
+        if (!st.ok() || n == 0) break;
+        pending.assign(buf.begin(), buf.begin() + std::ptrdiff_t(n));
       }
-      if (!st.ok() || n == 0) break;
-      // A host that does not read fills the tty; what does not fit is lost, as on a
-      // real adapter (the tty's buffer), and the pass goes on.
-      if (!imus_[i]
-               ->Write({buf.data(), n}, device::Deadline::In(std::chrono::milliseconds(1)))
-               .ok())
-        break;
-      stats_.imu_bytes_to_host[i] += n;
+      std::size_t written = 0;
+      const device::Status ws = tty.WriteSome(pending, &written);
+      stats_.imu_bytes_to_host[i] += written;
+      pending.erase(pending.begin(), pending.begin() + std::ptrdiff_t(written));
+      if (!ws.ok() || !pending.empty()) break;  // the tty is full: the rest next pass
     }
   }
 }

@@ -9,7 +9,9 @@
 //
 // Pump(now) is one pass: the host's frames and bytes go to the simulated devices, the
 // world advances to `now`, and the devices' replies and samples go back on the wire.
-// The caller waits for traffic (or 1 ms) between passes.
+// The caller waits for traffic (or 1 ms) between passes. The world's clock (the
+// scenario's times) starts at the host's first CAN frame (its loop activating the
+// motors); until then the GX5s answer the start-up commands but do not stream.
 //
 // A scheduled imu_lost hangs the pseudo-terminal up (both ends closed): the host sees
 // an unplugged adapter, which does not come back. CAN faults that live in the kernel
@@ -22,6 +24,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <vector>
 
 #include "exotune/device/ak80_codec.hpp"
 #include "exotune/device/can_bus.hpp"
@@ -66,6 +69,10 @@ class SimRig {
   SimExoskeleton* world_;
   device::CanBus* wire_;
   std::array<device::sim::PtyWire*, 3> imus_;
+  // Bytes read from a simulated GX5 that its tty would not take yet: written first on
+  // the next pass, so the rig never cuts a packet (the GX5's own buffer is where a host
+  // that does not read loses data, as with the real device).
+  std::array<std::vector<std::uint8_t>, 3> pending_;
   const device::ak80::FirmwareProfile* profile_;
   std::array<int, 2> motor_ids_;
   FrameObserver observer_;

@@ -82,4 +82,20 @@ Status PtyWire::Write(std::span<const std::uint8_t> bytes, Deadline deadline) {
   return Status::Ok();
 }
 
+Status PtyWire::WriteSome(std::span<const std::uint8_t> bytes, std::size_t* written) {
+  *written = 0;
+  if (master_ < 0) return {StatusCode::kClosed, 0};
+  while (*written < bytes.size()) {
+    const ssize_t w = ::write(master_, bytes.data() + *written, bytes.size() - *written);
+    if (w > 0) {
+      *written += std::size_t(w);
+      continue;
+    }
+    if (w < 0 && errno == EINTR) continue;
+    if (w < 0 && errno == EAGAIN) return Status::Ok();
+    return FromErrno(errno);
+  }
+  return Status::Ok();
+}
+
 }  // namespace exotune::device::sim

@@ -27,6 +27,10 @@ class PtyWire final : public SerialPort {
   Status Read(std::span<std::uint8_t> buf, std::size_t* n, Deadline deadline) override;
   Status Write(std::span<const std::uint8_t> bytes, Deadline deadline) override;
 
+  // Writes what the tty takes now, without waiting; *written is the count (kOk with
+  // *written < size: the tty is full).
+  Status WriteSome(std::span<const std::uint8_t> bytes, std::size_t* written);
+
   const std::string& slave_path() const { return slave_path_; }
   int fd() const { return master_; }  // -1 after HangUp
   void HangUp();
