@@ -80,6 +80,7 @@ struct Options {
   std::string params;  // --local-sim: the set the simulated device starts with
   std::string device_id, pki;
   unsigned domain = 0;
+  int dds_receive_priority = 50;
   double wait_s = 10.0;
 };
 
@@ -115,6 +116,9 @@ std::unique_ptr<console::DeviceSource> MakeDeviceSource(
 #ifdef EXOTUNE_HAVE_LINK
   console::LinkDeviceSource::Options lo;
   lo.client.link.domain_id = o.domain;
+  // Cyclone's receive thread at SCHED_FIFO when the process may (else a normal thread):
+  // the telemetry p99 on a loaded machine (app/link/README.md "Telemetry latency").
+  lo.client.link.dds_thread_fifo_priority = o.dds_receive_priority;
   if (!o.pki.empty()) {
     lo.client.link.security = link::SecurityFiles::FromPkiDir(o.pki, "console");
   } else {
@@ -423,13 +427,21 @@ int main(int argc, char** argv) {
   cli.add_option("--domain", o.domain, "DDS domain of the link (0-230)")->check(CLI::Range(0, 230));
   cli.add_option("--pki", o.pki,
                  "DDS Security files (app/link/make-dev-pki.sh layout; identity 'console')");
+  cli.add_option("--dds-receive-priority", o.dds_receive_priority,
+                 "SCHED_FIFO priority of the link's DDS receive thread when permitted (0: a "
+                 "normal thread)")
+      ->check(CLI::Range(0, 99))
+      ->capture_default_str();
   cli.add_option("--wait", o.wait_s, "With --device: how long to wait for it [s]")
       ->capture_default_str();
   std::reverse(args.begin(), args.end());
   try {
     cli.parse(args);
   } catch (const CLI::ParseError& e) {
-    return cli.exit(e);
+    // --help: 0; bad usage: 2, the status every exotune tool gives (CLI11's own codes are
+    // 100 and up).
+    const int rc = cli.exit(e);
+    return rc == 0 ? 0 : 2;
   }
   try {
     return Run(o);

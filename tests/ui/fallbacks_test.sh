@@ -17,6 +17,16 @@ rc=$?
 if [ $rc -ne 1 ] || [[ "$err" != *"no display"*"--offscreen"* ]]; then
   echo "FAIL no display: rc=$rc, stderr: $err" >&2; fail=1
 else echo "ok   no display: a clear message and exit 1"; fi
+# 2b. Bad usage: exit 2 naming the option (a DDS priority out of 0-99, an unknown flag).
+for bad in "--dds-receive-priority 100" "--dds-receive-priority x" "--no-such-flag"; do
+  # shellcheck disable=SC2086
+  err="$("$EXE" --offscreen --local-sim --memory --frames 3 $bad 2>&1 >/dev/null)"
+  rc=$?
+  opt="${bad%% *}"
+  if [ $rc -ne 2 ] || [[ "$err" != *"$opt"* ]]; then
+    echo "FAIL bad usage '$bad': rc=$rc, stderr: $err" >&2; fail=1
+  else echo "ok   bad usage '$bad': exit 2 naming $opt"; fi
+done
 # 3. The desktop path (GLFW + OpenGL) on a virtual X display, when Xvfb is there.
 if command -v xvfb-run >/dev/null; then
   # Under the sanitizer build, leak checking is off for this one run: Mesa's GLX driver
