@@ -694,6 +694,22 @@ TEST(Daemon, RecordedInputsReplayBitForBitThroughADeviceFaultAndItsClear) {
 
 // `inject KIND ...` on --commands (the simulator's run-time faults, and the runtime's
 // NaN torque): the fault latches with its number, a clear brings the daemon back.
+TEST(Daemon, ShutdownWithTheCanInterfaceDownWarnsThatTheMotorsMayHoldTheirCommand) {
+  const std::string dir = TempDir();
+  const int rc = RunWithCommands(dir,
+                                 {"--sim", "--start", "--loa", "0.3", "--commands", "--stats-json",
+                                  dir + "/stats.json", "--overrun-fault-ms", "500"},
+                                 {{2500, "inject can_down"}, {500, "quit"}});
+  ASSERT_EQ(rc, 0) << ReadAll(dir + "/cmd.err");
+  const std::string err = ReadAll(dir + "/cmd.err");
+  EXPECT_NE(err.find("motor 1 did not leave motor mode"), std::string::npos) << err;
+  EXPECT_NE(err.find("motor 2 did not leave motor mode"), std::string::npos) << err;
+  const auto j = ReadJson(dir + "/stats.json");
+  EXPECT_FALSE(j["motors_exited"].get<bool>()) << j.dump();
+  EXPECT_EQ(j["fault"], 8) << j.dump();
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Daemon, StdinInjectLatchesTheFaultAndAClearBringsItBack) {
   const std::string dir = TempDir();
   const int rc =

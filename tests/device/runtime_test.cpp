@@ -386,6 +386,25 @@ TEST(DeviceRuntime, StopRampsToZeroAndReturnsToReady) {
   EXPECT_EQ(rig.rt->status().loa, 0.0) << "a new Start ramps from zero";
 }
 
+TEST(DeviceRuntime, ShutdownWithTheCanInterfaceDownEndsWithinItsBoundAndSaysTheMotorsDidNotExit) {
+  // The exit cannot be sent: shutdown must not wait forever for it, nor call the motors
+  // inactive (a real AK80-9 holds its last command); the daemon warns on that status.
+  Rig rig(kWalk);
+  rig.Assist(0.5, 3.0);
+  rig.world->Inject(ParseFaultSpec(0.0, {"can_down"}));  // to the end
+  rig.Seconds(0.5);
+  EXPECT_EQ(rig.rt->status().fault, Fault::kCanInterfaceDown);
+  rig.rt->RequestShutdown();
+  int ticks = 0;
+  for (; ticks < 1000 && !rig.rt->finished(); ++ticks) rig.Tick();
+  ASSERT_TRUE(rig.rt->finished());
+  EXPECT_LE(ticks * kDt_s, rig.rt->config().shutdown_exit_timeout_s + 0.1);
+  EXPECT_GE(ticks * kDt_s, rig.rt->config().shutdown_exit_timeout_s - 0.01)
+      << "it waited for the exit";
+  for (std::size_t m = 0; m < 2; ++m)
+    EXPECT_EQ(rig.rt->status().motor[m].state, device::LifecycleState::kDeactivating) << m;
+}
+
 TEST(DeviceRuntime, ShutdownRampsToZeroThenExitsMotorMode) {
   Rig rig(kWalk);
   rig.Assist(0.5, 5.0);
