@@ -18,6 +18,7 @@
 
 #include "exotune/device/mip_stream.hpp"
 #include "exotune/device/serial_port.hpp"
+#include "exotune/device/sim/pty_wire.hpp"
 #include "exotune/device/sim/sim_imu.hpp"
 
 namespace exotune::device {
@@ -166,6 +167,50 @@ TEST(PosixSerialPort, DisappearingPortIsReportedAsClosed) {
   std::uint8_t buf[8];
   std::size_t n = 0;
   const Status s = port.Read(buf, &n, Deadline::In(1s));
+  EXPECT_EQ(s.code, StatusCode::kClosed) << ToString(s.code);
+}
+
+// PtyWire: the device end of a pty (sim-rig's IMUs), against the host's termios port.
+TEST(PtyWire, BytesPassBothWaysAFullTtyIsReportedAndAHangUpIsAnUnplug) {
+  sim::PtyWire wire;
+  PosixSerialPort host(wire.slave_path(), kBaud);
+  std::vector<std::uint8_t> all(256);
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = std::uint8_t(i);  // every byte value
+  ASSERT_TRUE(wire.Write(all, Deadline::In(1s)).ok());
+  std::vector<std::uint8_t> got;
+  std::uint8_t buf[512];
+  while (got.size() < all.size()) {
+    std::size_t n = 0;
+    ASSERT_TRUE(host.Read(buf, &n, Deadline::In(1s)).ok());
+    got.insert(got.end(), buf, buf + n);
+  }
+  EXPECT_EQ(got, all);
+  ASSERT_TRUE(host.Write(all, Deadline::In(1s)).ok());
+  got.clear();
+  while (got.size() < all.size()) {
+    std::size_t n = 0;
+    ASSERT_TRUE(wire.Read(buf, &n, Deadline::In(1s)).ok());
+    got.insert(got.end(), buf, buf + n);
+  }
+  EXPECT_EQ(got, all);
+  // A host that does not read: WriteSome takes what fits, then says so without waiting;
+  // Write times out at its deadline.
+  std::vector<std::uint8_t> big(1 << 20, 0x55);
+  std::size_t written = 0;
+  ASSERT_TRUE(wire.WriteSome(big, &written).ok());
+  EXPECT_GT(written, 0u);
+  EXPECT_LT(written, big.size());
+  EXPECT_EQ(wire.Write(big, Deadline::In(50ms)).code, StatusCode::kTimeout);
+  wire.HangUp();
+  EXPECT_TRUE(wire.hung_up());
+  EXPECT_EQ(wire.Write(all, Deadline::Now()).code, StatusCode::kClosed);
+  // The host drains what was sent, then sees the unplug.
+  Status s;
+  for (int i = 0; i < 10000; ++i) {
+    std::size_t n = 0;
+    s = host.Read(buf, &n, Deadline::In(1s));
+    if (!s.ok()) break;
+  }
   EXPECT_EQ(s.code, StatusCode::kClosed) << ToString(s.code);
 }
 

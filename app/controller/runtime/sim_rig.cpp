@@ -75,15 +75,8 @@ void SimRig::Pump(std::uint64_t now_us) {
     }
   }
 
-  if (!started_) {  // the start-up commands' replies only
-    for (std::size_t i = 0; i < 3; ++i) {
-      std::size_t n = 0;
-      while (!imus_[i]->hung_up() && world_->imu_port(int(i))->Read(buf, &n, now).ok() && n > 0) {
-        std::size_t written = 0;
-        imus_[i]->WriteSome({buf.data(), n}, &written);
-        stats_.imu_bytes_to_host[i] += written;
-      }
-    }
+  if (!started_) {  // the start-up commands' replies only: nothing streams yet
+    ImusToHost();
     return;
   }
   world_->Advance(now_us);
@@ -102,12 +95,17 @@ void SimRig::Pump(std::uint64_t now_us) {
       ++stats_.wire_send_failures;
     }
   }
+  ImusToHost();
+}
+
+void SimRig::ImusToHost() {
   // The GX5s' samples and replies onto their ttys.
+  std::array<std::uint8_t, 512> buf;
+  const auto now = device::Deadline::Now();
   for (std::size_t i = 0; i < 3; ++i) {
     device::sim::PtyWire& tty = *imus_[i];
     std::vector<std::uint8_t>& pending = pending_[i];
-    for (;;) {
-      if (tty.hung_up()) break;
+    while (!tty.hung_up()) {
       if (pending.empty()) {
         std::size_t n = 0;
         const device::Status st = world_->imu_port(int(i))->Read(buf, &n, now);

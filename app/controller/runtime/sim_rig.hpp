@@ -65,6 +65,7 @@ class SimRig {
 
  private:
   void Note(const device::CanFrame& f, double t_s);
+  void ImusToHost();  // the GX5s' bytes onto their ttys, none cut (pending_)
 
   SimExoskeleton* world_;
   device::CanBus* wire_;

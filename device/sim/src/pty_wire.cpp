@@ -65,21 +65,15 @@ Status PtyWire::Read(std::span<std::uint8_t> buf, std::size_t* n, Deadline deadl
 }
 
 Status PtyWire::Write(std::span<const std::uint8_t> bytes, Deadline deadline) {
-  if (master_ < 0) return {StatusCode::kClosed, 0};
-  std::size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t w = ::write(master_, bytes.data() + done, bytes.size() - done);
-    if (w > 0) {
-      done += std::size_t(w);
-      continue;
-    }
-    if (w < 0 && errno == EINTR) continue;
-    if (w < 0 && errno != EAGAIN) return FromErrno(errno);
+  for (std::size_t done = 0;;) {
+    std::size_t n = 0;
+    const Status s = WriteSome(bytes.subspan(done), &n);
+    done += n;
+    if (!s.ok() || done == bytes.size()) return s;
     if (deadline.Passed()) return {StatusCode::kTimeout, 0};
     pollfd p{master_, POLLOUT, 0};
     if (::poll(&p, 1, deadline.RemainingMs()) < 0 && errno != EINTR) return FromErrno(errno);
   }
-  return Status::Ok();
 }
 
 Status PtyWire::WriteSome(std::span<const std::uint8_t> bytes, std::size_t* written) {
