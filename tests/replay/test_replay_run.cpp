@@ -64,6 +64,26 @@ InputLog PoseLog(const Pose& p, int rows, std::vector<std::string> extra = {},
   return ParseInputLog(MakeLog(cols, rows, value), "pose.csv", o);
 }
 
+// A synthetic gait at time t (a 1.1 s stride, the thighs half a stride apart, a strike
+// spike at each one's stride start), stamped t_us; the torso sways by `torso_sway`.
+ctl::ControllerInput SyntheticGait(double t, std::uint64_t t_us, double torso_sway) {
+  ctl::ControllerInput in;
+  in.t_us = t_us;
+  const double ph = std::fmod(t, 1.1) / 1.1;
+  for (std::size_t s = 0; s < 2; ++s) {
+    auto& th = in.thigh[s];
+    th.angle_rad = 0.15 + 0.4 * std::sin(6.283185307179586 * (ph + 0.5 * static_cast<double>(s)));
+    th.accel_normal_mps2 = std::fmod(ph + 0.5 * static_cast<double>(s), 1.0) < 0.02 ? 25.0 : 0.3;
+    th.valid = true;
+    th.t_sample_us = t_us;
+  }
+  in.torso.angle_rad = 0.08 + torso_sway * std::sin(12.566 * t);
+  in.torso.accel_vertical_mps2 = 9.81 + (ph < 0.02 ? 4.0 : 0.0);
+  in.torso.valid = true;
+  in.torso.t_sample_us = t_us;
+  return in;
+}
+
 RunOptions Options(double mass_kg, double loa, bool settle = false) {
   RunOptions o;
   o.mass_kg = mass_kg;
@@ -262,20 +282,10 @@ TEST(ReplayRun, ALogRecordedWithTheWriterReplaysBitForBit) {
     const std::uint64_t step_us = 4000 + static_cast<std::uint64_t>((k * 37) % 7) * 20 - 60;
     t_us += step_us;
     const double t = static_cast<double>(k) * 0.004;
-    ctl::ControllerInput in;
-    in.t_us = t_us;
-    const double ph = std::fmod(t, 1.1) / 1.1;
-    for (std::size_t s = 0; s < 2; ++s) {
-      auto& th = in.thigh[s];
-      th.angle_rad = 0.15 + 0.4 * std::sin(6.283185307179586 * (ph + 0.5 * static_cast<double>(s)));
-      th.accel_normal_mps2 = std::fmod(ph + 0.5 * static_cast<double>(s), 1.0) < 0.02 ? 25.0 : 0.3;
-      th.valid = (k % 97) != static_cast<int>(13 + 40 * s);  // a dropped sample now and then
-      th.t_sample_us = t_us;
-    }
-    in.torso.angle_rad = 0.08 + 0.03 * std::sin(12.566 * t);
-    in.torso.accel_vertical_mps2 = 9.81 + (ph < 0.02 ? 4.0 : 0.0);
-    in.torso.valid = true;
-    in.torso.t_sample_us = t_us;
+    ctl::ControllerInput in = SyntheticGait(t, t_us, 0.03);
+    for (std::size_t s = 0; s < 2; ++s)
+      in.thigh[s].valid =
+          (k % 97) != static_cast<int>(13 + 40 * s);  // a dropped sample now and then
     const double dt_s = static_cast<double>(step_us) * 1e-6;
     // The console changes the level mid-session, between two ticks.
     if (k == 3000) lowered = !daemon.RequestLoa(0.35, 0.05).refused;
@@ -346,20 +356,7 @@ TEST(ReplayRun, ALogWithParameterChangesStopsAndFaultsReplaysBitForBit) {
     t_us += step_us;
     const double dt_s = static_cast<double>(step_us) * 1e-6;
     const double t = static_cast<double>(k) * 0.004;
-    ctl::ControllerInput in;
-    in.t_us = t_us;
-    const double ph = std::fmod(t, 1.1) / 1.1;
-    for (std::size_t s = 0; s < 2; ++s) {
-      auto& th = in.thigh[s];
-      th.angle_rad = 0.15 + 0.4 * std::sin(6.283185307179586 * (ph + 0.5 * static_cast<double>(s)));
-      th.accel_normal_mps2 = std::fmod(ph + 0.5 * static_cast<double>(s), 1.0) < 0.02 ? 25.0 : 0.3;
-      th.valid = true;
-      th.t_sample_us = t_us;
-    }
-    in.torso.angle_rad = 0.08 + 0.03 * std::sin(12.566 * t);
-    in.torso.accel_vertical_mps2 = 9.81 + (ph < 0.02 ? 4.0 : 0.0);
-    in.torso.valid = true;
-    in.torso.t_sample_us = t_us;
+    ctl::ControllerInput in = SyntheticGait(t, t_us, 0.03);
     in.estop = k == 5200;
 
     LawEvents ev;
@@ -498,20 +495,7 @@ TEST(ReplayRun, ALevelRequestTheLawClampedReplaysItsLimitCode) {
     t_us += 4000;
     const double dt_s = 0.004;
     const double t = static_cast<double>(k) * dt_s;
-    ctl::ControllerInput in;
-    in.t_us = t_us;
-    const double ph = std::fmod(t, 1.1) / 1.1;
-    for (std::size_t s = 0; s < 2; ++s) {
-      auto& th = in.thigh[s];
-      th.angle_rad = 0.15 + 0.4 * std::sin(6.283185307179586 * (ph + 0.5 * static_cast<double>(s)));
-      th.accel_normal_mps2 = std::fmod(ph + 0.5 * static_cast<double>(s), 1.0) < 0.02 ? 25.0 : 0.3;
-      th.valid = true;
-      th.t_sample_us = t_us;
-    }
-    in.torso.angle_rad = 0.08;
-    in.torso.accel_vertical_mps2 = 9.81 + (ph < 0.02 ? 4.0 : 0.0);
-    in.torso.valid = true;
-    in.torso.t_sample_us = t_us;
+    ctl::ControllerInput in = SyntheticGait(t, t_us, 0.0);
     // One command a tick, then the fade's step, as the daemon does.
     if (k == 5 || k == 600) {
       const bool at_once = k == 5;  // while ready; the second while assisting
