@@ -572,15 +572,20 @@ TEST(Daemon, RecordedInputsReplayBitForBitThroughParameterChangesStopsAndClears)
   EXPECT_NE(rep.err.find("the recording's version 1, then 2 recorded change(s)"), std::string::npos)
       << rep.err;
   // The designed profile throughout instead (the changes not applied): the torque
-  // differs from the first change's line on (4: two comments and the header), so the
-  // test above could fail.
+  // differs from the first change on, so the test above could fail. Not always on the
+  // change's own line (4: two comments and the header): the fade's first ticks barely
+  // move the gains, and a tick whose torque does not depend on them (held by the slew
+  // limit, or the spring at its zero) is the same under both sets. So the first
+  // difference is within the 0.5 s fade (125 rows) after the change, never before it.
   const auto other = ReplayWholeLog(dir, {"--params", def});
   EXPECT_EQ(other.status, 1) << other.err;
   EXPECT_NE(other.err.find("records 2 parameter change(s)"), std::string::npos) << other.err;
-  EXPECT_NE(
-      other.err.find("differ from the replay from line " + std::to_string(version_changes[0] + 4)),
-      std::string::npos)
-      << other.err;
+  const std::string differ = "differ from the replay from line ";
+  const auto at = other.err.find(differ);
+  ASSERT_NE(at, std::string::npos) << other.err;
+  const std::size_t first_line = std::stoul(other.err.substr(at + differ.size()));
+  EXPECT_GE(first_line, version_changes[0] + 4) << other.err;
+  EXPECT_LT(first_line, version_changes[0] + 4 + 125) << other.err;
   std::filesystem::remove_all(dir);
 }
 
