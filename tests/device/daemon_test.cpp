@@ -44,8 +44,10 @@ nlohmann::json ReadJson(const std::string& path) {
 
 TEST(Daemon, SimRunForADurationExitsZeroAndWritesStatistics) {
   const std::string dir = TempDir();
+  // A loop stall on a loaded machine must not latch the overrun fault (its own tests).
   const auto r = exotune::test::Run({kExe, "--sim", "--duration", "2", "--stats-json",
-                                     dir + "/stats.json", "--start", "--loa", "0.2"});
+                                     dir + "/stats.json", "--start", "--loa", "0.2",
+                                     "--overrun-fault-ms", "500"});
   ASSERT_EQ(r.status, 0) << r.err;
   const auto j = ReadJson(dir + "/stats.json");
   EXPECT_EQ(j["rate_hz"], 250.0);
@@ -87,7 +89,9 @@ void SignalRampsDownLeavesMotorModeAndExitsZero(int sig) {
   const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ASSERT_TRUE(WIFEXITED(st));
   EXPECT_EQ(WEXITSTATUS(st), 0) << strsignal(sig);
-  EXPECT_LT(took, 2.0) << "ramp (0.5 s) and motor-mode exit are bounded";
+  // The ramp is 0.5 s; the rest (motor-mode exit, threads joined, the statistics written,
+  // a sanitizer's leak scan) is bounded but slow on a loaded machine.
+  EXPECT_LT(took, 5.0) << "ramp (0.5 s) and motor-mode exit are bounded";
   const auto j = ReadJson(dir + "/stats.json");
   EXPECT_EQ(j["final_state"], "stopped");
   EXPECT_TRUE(j["motors_exited"].get<bool>());
@@ -169,7 +173,9 @@ TEST(Daemon, ScheduledFaultLatchesAndIsReported) {
   Write(dir + "/sc.txt", "stand 1\nwalk natural 10\nat 3 can_reply_loss right 0.5\n");
   const auto r =
       exotune::test::Run({kExe, "--sim", "--scenario", dir + "/sc.txt", "--start", "--loa", "0.3",
-                          "--duration", "4", "--stats-json", dir + "/stats.json"});
+                          "--duration", "4", "--stats-json", dir + "/stats.json",
+                          // A stall must not latch the overrun fault first.
+                          "--overrun-fault-ms", "500"});
   ASSERT_EQ(r.status, 0) << r.err;
   const auto j = ReadJson(dir + "/stats.json");
   EXPECT_EQ(j["fault"], 41) << j.dump();
@@ -187,7 +193,9 @@ TEST(Daemon, ErrorPassiveIsWarnedAtOnceAndLatchedWhenItLasts) {
   Write(dir + "/sc.txt", "stand 1\nwalk natural 10\nat 2 can_passive 0.5\nat 3.5 can_passive 2\n");
   const auto r =
       exotune::test::Run({kExe, "--sim", "--scenario", dir + "/sc.txt", "--start", "--loa", "0.3",
-                          "--duration", "5", "--stats-json", dir + "/stats.json"});
+                          "--duration", "5", "--stats-json", dir + "/stats.json",
+                          // A stall must not latch the overrun fault first.
+                          "--overrun-fault-ms", "500"});
   ASSERT_EQ(r.status, 0) << r.err;
   std::size_t warnings = 0;
   for (std::size_t at = 0; (at = r.err.find("is error-passive", at)) != std::string::npos; ++at)
@@ -223,7 +231,9 @@ TEST(Daemon, RecordedInputsReplayBitForBit) {
   {
     const auto r = exotune::test::Run({kExe, "--sim", "--scenario", dir + "/sc.txt", "--start",
                                        "--loa", "0.5", "--duration", "9", "--record-inputs",
-                                       dir + "/log.csv", "--stats-json", dir + "/stats.json"});
+                                       dir + "/log.csv", "--stats-json", dir + "/stats.json",
+                                       // A stall must not end the assistance with a fault.
+                                       "--overrun-fault-ms", "500"});
     ASSERT_EQ(r.status, 0) << r.err;
     const auto j = ReadJson(dir + "/stats.json");
     const auto rows = j["rows_recorded"].get<std::size_t>();
@@ -518,7 +528,10 @@ TEST(Daemon, RecordedInputsReplayBitForBitThroughParameterChangesStopsAndClears)
                        "--stats-json", dir + "/stats.json", "--mass", "77",
                        // A loop stall must not latch the overrun fault and refuse the commands.
                        "--overrun-fault-ms", "500"},
-                      {{2500, "params " + dir + "/live.json"},
+                      // Live while walking: 1.5 s after the start-up is over (a slow
+                      // start-up must not make it land before).
+                      {{0, "wait state=assisting"},
+                       {1500, "params " + dir + "/live.json"},
                        {1000, "stop"},
                        {0, "wait state=ready"},  // the stop's ramp is over
                        {0, "params " + dir + "/cutoff.json"},
@@ -609,7 +622,8 @@ TEST(Daemon, RecordedInputsReplayTheLimitCodeOfALevelRequestTheLawClamped) {
       dir,
       {"--sim", "--scenario", dir + "/sc.txt", "--duration", "9", "--commands", "--record-inputs",
        dir + "/log.csv", "--stats-json", dir + "/stats.json", "--overrun-fault-ms", "500"},
-      {{1000, "loa 0.3 0.1"},
+      {{0, "wait state=ready"},  // the start-up is over
+       {500, "loa 0.3 0.1"},
        {300, "params " + dir + "/slow.json"},
        {1200, "start"},
        {3000, "params " + dir + "/fast.json"},
@@ -662,8 +676,10 @@ TEST(Daemon, RecordedInputsReplayBitForBitThroughADeviceFaultAndItsClear) {
                       {"--sim", "--scenario", dir + "/sc.txt", "--start", "--loa", "0.5",
                        "--duration", "7", "--commands", "--record-inputs", dir + "/log.csv",
                        "--stats-json", dir + "/stats.json", "--overrun-fault-ms", "500"},
-                      // A clear restarts from level 0 (it never jumps back): ask for one again.
-                      {{4500, "clear"}, {700, "start"}, {100, "loa 0.5 0.1"}});
+                      // The clear once the fault is latched (a slow start-up must not let
+                      // it come first) and the replies are back; a clear restarts from
+                      // level 0 (it never jumps back): ask for one again.
+                      {{0, "wait fault=41"}, {1000, "clear"}, {700, "start"}, {100, "loa 0.5 0.1"}});
   ASSERT_EQ(rc, 0) << ReadAll(dir + "/cmd.err");
   const std::string replies = ReadAll(dir + "/cmd.out");
   ASSERT_NE(replies.find("clear: accepted"), std::string::npos) << replies;

@@ -90,6 +90,10 @@ RuntimeConfig Config() {
   // A shared test machine stalls now and then: the supervision must not latch on that.
   c.overrun_fault_s = 0.5;
   c.reply_timeout_s = 0.2;
+  // The GX5 bytes come from the rig's own thread through real ptys, not in step with the
+  // tick: after a stall the catch-up ticks may run before fresh bytes arrive. As in
+  // hardware_mode_test.sh, a stale IMU is only a fault after 0.2 s here (20 ms by default).
+  c.params[controller::ParamId::kSafetyStaleTimeout] = 0.2;
   return c;
 }
 
