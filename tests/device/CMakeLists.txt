@@ -29,8 +29,9 @@ target_link_libraries(exotune_test_device_socketcan PRIVATE
 target_compile_options(exotune_test_device_socketcan PRIVATE ${EXOTUNE_WARNINGS})
 add_test(NAME device.socketcan_in_qemu
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/qemu_can_test.sh $<TARGET_FILE:exotune_test_device_socketcan>)
+# Serial: the emulation keeps a host core busy, and the timing tests beside it would pay.
 set_tests_properties(device.socketcan_in_qemu PROPERTIES
-  SKIP_RETURN_CODE 77 TIMEOUT 200 LABELS "integration"
+  SKIP_RETURN_CODE 77 TIMEOUT 200 RUN_SERIAL TRUE LABELS "integration"
   ENVIRONMENT "EXOTUNE_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
 
 # The daemon in hardware mode end to end, in the same guest: `exotune-controller --can
@@ -51,8 +52,10 @@ endif()
 add_test(NAME device.fuzz_decoders
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${CMAKE_SOURCE_DIR}
           ${CMAKE_BINARY_DIR}/device-fuzz)
+# Serial: its clang build (-j 2) and the fuzzers take both cores; the timing tests of the
+# daemon and the link must not run beside it.
 set_tests_properties(device.fuzz_decoders PROPERTIES
-  SKIP_RETURN_CODE 77 TIMEOUT 400 LABELS "fuzz")
+  SKIP_RETURN_CODE 77 TIMEOUT 400 RUN_SERIAL TRUE LABELS "fuzz")
 
 # Simulated AK80-9 over the in-process virtual CAN bus.
 exotune_add_test(NAME exotune_test_device_sim
