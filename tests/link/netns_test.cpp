@@ -71,8 +71,9 @@ TEST(Netns, CutLinkDeviceHoldsConsoleResyncs) {
   Proc console(ClientArgs(kDomain, {}, ns.InB()));
   ASSERT_EQ(console.WaitLine("READY", ms(10000)).rfind("READY", 0), 0u) << console.Stderr();
   ASSERT_EQ(console.Ask("wait-alive exo 15000").rfind("ok", 0), 0u) << dev.Stderr();
-  ASSERT_EQ(Field(console.Ask("send exo start"), "result"), "accepted");
-  ASSERT_EQ(Field(console.Ask("send exo loa target=0.8 rate=0.1"), "result"), "accepted");
+  ASSERT_EQ(Field(console.Ask("send exo start timeout=5000"), "result"), "accepted");
+  ASSERT_EQ(Field(console.Ask("send exo loa target=0.8 rate=0.1 timeout=5000"), "result"),
+            "accepted");
   ASSERT_EQ(console.Ask("sleep 600"), "ok");
 
   // Cut.
@@ -107,7 +108,9 @@ TEST(Netns, CutLinkDeviceHoldsConsoleResyncs) {
   EXPECT_NEAR(std::stod(Field(resumed, "held_min")), loa_at_loss, 1e-9) << resumed;
   EXPECT_NEAR(std::stod(Field(resumed, "held_max")), loa_at_loss, 1e-9) << resumed;
   // Control resumes; nothing sent before the cut is applied again.
-  const std::string ack = console.Ask("send exo loa target=0.2 rate=0.1");
+  // (5 s for the answer: the command and ack readers match again after the cut, and a
+  // loaded machine is slow at it.)
+  const std::string ack = console.Ask("send exo loa target=0.2 rate=0.1 timeout=5000");
   EXPECT_EQ(Field(ack, "result"), "accepted") << ack;
   EXPECT_EQ(Field(ack, "dup"), "0");
   EXPECT_EQ(console.Ask("late-acks"), "late n=0");

@@ -51,9 +51,16 @@ TEST(Security, ObserverReadsTelemetryAndStatusButCannotCommand) {
   auto observer = Client(Secured(kDomain, "observer"), ClientRole::kObserver);
   ASSERT_TRUE(observer->WaitFor(
       "exo", [](const DeviceInfo& d) { return d.alive; }, kDiscover));
-  std::this_thread::sleep_for(ms(500));
-  ASSERT_NE(observer->Telemetry("exo"), nullptr);
-  EXPECT_GT(observer->Telemetry("exo")->stats().received, 10u);
+  // Telemetry comes on its own reader, which under load can match later than the status
+  // one: wait for more than 10 samples (40 ms of them) rather than assume them.
+  const TelemetryRing* ring = nullptr;
+  for (const auto t_end = Clock::now() + kDiscover; Clock::now() < t_end;) {
+    ring = observer->Telemetry("exo");
+    if (ring && ring->stats().received > 10) break;
+    std::this_thread::sleep_for(ms(10));
+  }
+  ASSERT_NE(ring, nullptr);
+  EXPECT_GT(ring->stats().received, 10u);
   EXPECT_FALSE(observer->Device("exo")->have_params);  // not granted
   EXPECT_EQ(observer->Estop("exo").status, Outcome::Status::kNotAllowed);
   // The observer identity cannot even create a command writer: DDS Security refuses it

@@ -447,41 +447,41 @@ Command Basic(const std::string& dev, CommandKind k) {
 }
 }  // namespace
 
-Outcome LinkClient::Start(const std::string& dev, ms t) {
-  return SendAndWait(Basic(dev, CommandKind::kStart), t);
+Outcome LinkClient::Start(const std::string& dev, Timeout t) {
+  return SendAndWait(Basic(dev, CommandKind::kStart), t.value_or(impl_->opt.command_timeout));
 }
-Outcome LinkClient::Stop(const std::string& dev, ms t) {
-  return SendAndWait(Basic(dev, CommandKind::kStop), t);
+Outcome LinkClient::Stop(const std::string& dev, Timeout t) {
+  return SendAndWait(Basic(dev, CommandKind::kStop), t.value_or(impl_->opt.command_timeout));
 }
-Outcome LinkClient::Estop(const std::string& dev, ms t) {
-  return SendAndWait(Basic(dev, CommandKind::kEstop), t);
+Outcome LinkClient::Estop(const std::string& dev, Timeout t) {
+  return SendAndWait(Basic(dev, CommandKind::kEstop), t.value_or(impl_->opt.command_timeout));
 }
-Outcome LinkClient::ClearFault(const std::string& dev, ms t) {
-  return SendAndWait(Basic(dev, CommandKind::kClearFault), t);
+Outcome LinkClient::ClearFault(const std::string& dev, Timeout t) {
+  return SendAndWait(Basic(dev, CommandKind::kClearFault), t.value_or(impl_->opt.command_timeout));
 }
-Outcome LinkClient::Calibrate(const std::string& dev, ms t) {
-  return SendAndWait(Basic(dev, CommandKind::kCalibrate), t);
+Outcome LinkClient::Calibrate(const std::string& dev, Timeout t) {
+  return SendAndWait(Basic(dev, CommandKind::kCalibrate), t.value_or(impl_->opt.command_timeout));
 }
-Outcome LinkClient::SetLoa(const std::string& dev, double target, double rate, ms t) {
+Outcome LinkClient::SetLoa(const std::string& dev, double target, double rate, Timeout t) {
   Command c = Basic(dev, CommandKind::kSetLoa);
   c.loa_target = target;
   c.loa_rate_per_s = rate;
-  return SendAndWait(c, t);
+  return SendAndWait(c, t.value_or(impl_->opt.command_timeout));
 }
 Outcome LinkClient::SetParticipant(const std::string& dev, const std::string& code, double kg,
-                                   ms t) {
+                                   Timeout t) {
   Command c = Basic(dev, CommandKind::kSetParticipant);
   c.participant_code = code;
   c.body_mass_kg = kg;
-  return SendAndWait(c, t);
+  return SendAndWait(c, t.value_or(impl_->opt.command_timeout));
 }
 Outcome LinkClient::SetParams(const std::string& dev, const controller::ParamSet& p,
-                              std::uint64_t based_on, ms t) {
+                              std::uint64_t based_on, Timeout t) {
   Command c = Basic(dev, CommandKind::kSetParams);
   c.values = ToNamedValues(p);
   c.based_on_version = based_on;
   c.schema_hash = controller::kSchemaHash;
-  return SendAndWait(c, t);
+  return SendAndWait(c, t.value_or(impl_->opt.command_timeout));
 }
 
 }  // namespace exotune::link

@@ -41,6 +41,9 @@ struct ClientOptions {
   // A device that sent neither status nor telemetry for this long is marked lost even
   // before its DDS lease ends (status comes at 10 Hz, telemetry at 250 Hz).
   std::chrono::milliseconds stale_after{600};
+  // How long the conveniences (Start, Stop, Estop, ...) wait for an ack when the call
+  // names no timeout. Tests on a loaded machine wait longer than a console does.
+  std::chrono::milliseconds command_timeout{1000};
 };
 
 // Telemetry of one device: a fixed ring, newest last. Filled on Cyclone's receive thread
@@ -126,21 +129,23 @@ class LinkClient {
   // Acks that arrived after their SendAndWait timed out (none is lost silently).
   std::vector<Ack> TakeLateAcks();
 
-  // Conveniences over SendAndWait (timeout default 1 s).
+  // Conveniences over SendAndWait (no timeout given: ClientOptions::command_timeout).
   using ms = std::chrono::milliseconds;
-  Outcome Start(const std::string& dev, ms timeout = ms(1000));
-  Outcome Stop(const std::string& dev, ms timeout = ms(1000));
-  Outcome Estop(const std::string& dev, ms timeout = ms(1000));
-  Outcome ClearFault(const std::string& dev, ms timeout = ms(1000));
+  using Timeout = std::optional<ms>;
+  Outcome Start(const std::string& dev, Timeout timeout = std::nullopt);
+  Outcome Stop(const std::string& dev, Timeout timeout = std::nullopt);
+  Outcome Estop(const std::string& dev, Timeout timeout = std::nullopt);
+  Outcome ClearFault(const std::string& dev, Timeout timeout = std::nullopt);
   // Quiet-standing IMU calibration (the participant stands still; refused while
   // assisting). Its result comes in the status (calibration, imu_offset_rad).
-  Outcome Calibrate(const std::string& dev, ms timeout = ms(1000));
-  Outcome SetLoa(const std::string& dev, double target, double rate_per_s, ms timeout = ms(1000));
+  Outcome Calibrate(const std::string& dev, Timeout timeout = std::nullopt);
+  Outcome SetLoa(const std::string& dev, double target, double rate_per_s,
+                 Timeout timeout = std::nullopt);
   Outcome SetParticipant(const std::string& dev, const std::string& code, double body_mass_kg,
-                         ms timeout = ms(1000));
+                         Timeout timeout = std::nullopt);
   // A whole set based on `based_on_version` (the version the console saw).
   Outcome SetParams(const std::string& dev, const controller::ParamSet& p,
-                    std::uint64_t based_on_version, ms timeout = ms(1000));
+                    std::uint64_t based_on_version, Timeout timeout = std::nullopt);
 
  private:
   struct Impl;
