@@ -10,7 +10,8 @@
 //   P <version> <k_ext_left>     a profile version was saved
 //   E <event_id> <counter>       an event was logged
 //   C <recording_id> <seq> <t0>  a telemetry chunk was stored
-//   R                            the database is open and set up (crash)
+//   R                            the database is open and set up (crash); open, and
+//                                waiting for one byte on stdin to start (contend)
 //   X <latest_version>           a save was refused as a conflict (contend)
 #include <unistd.h>
 
@@ -85,6 +86,10 @@ int Crash(const std::string& db) {
 
 int Contend(const std::string& db, const std::string& name, int n) {
   auto store = st::Store::Open(db);
+  // Ready; wait for the test's go (one byte on stdin) so that both writers start together.
+  Say("R");
+  char go = 0;
+  if (::read(0, &go, 1) != 1) return 4;
   std::mt19937 rng(static_cast<unsigned>(::getpid()));
   std::uniform_int_distribution<int> pause_us(0, 1500);
   int saved = 0;

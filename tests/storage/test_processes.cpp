@@ -31,16 +31,20 @@ double KExtFor(int version) { return 0.5 + 0.01 * (version % 400); }  // as the 
 struct Child {
   pid_t pid = -1;
   int out_fd = -1;
+  int in_fd = -1;  // the child's stdin (the contend writers wait on it to start together)
 };
 
 Child Spawn(const std::vector<std::string>& args) {
-  int fds[2];
-  if (::pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error("pipe");
+  int fds[2], in[2];
+  if (::pipe2(fds, O_CLOEXEC) != 0 || ::pipe2(in, O_CLOEXEC) != 0) throw std::runtime_error("pipe");
   const pid_t pid = ::fork();
   if (pid == 0) {
     ::dup2(fds[1], 1);
+    ::dup2(in[0], 0);
     ::close(fds[0]);
     ::close(fds[1]);
+    ::close(in[0]);
+    ::close(in[1]);
     std::vector<char*> argv;
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
@@ -48,7 +52,8 @@ Child Spawn(const std::vector<std::string>& args) {
     std::_Exit(127);
   }
   ::close(fds[1]);
-  return {pid, fds[0]};
+  ::close(in[0]);
+  return {pid, fds[0], in[1]};
 }
 
 // Read from the child until `lines` complete lines arrived (true) or timeout / end.
@@ -122,6 +127,7 @@ TEST(CrashSafety, WriterKilledAtRandomMomentsLosesNoReportedSave) {
     // then a random further moment, while it saves profiles, logs events and stores
     // chunks.
     auto child = Spawn({STORAGE_WRITER_PROC, "crash", path});
+    ::close(child.in_fd);  // the crash writer does not read its stdin
     std::string early;
     if (percent(rng) < 25) {
       std::this_thread::sleep_for(std::chrono::microseconds(delay_us(rng)));
@@ -218,8 +224,19 @@ TEST(TwoProcesses, ContendingSavesAreAllKeptAndConflictsAreDetected) {
   constexpr int kEach = 60;
   auto a = Spawn({STORAGE_WRITER_PROC, "contend", path, "alice", std::to_string(kEach)});
   auto b = Spawn({STORAGE_WRITER_PROC, "contend", path, "bob", std::to_string(kEach)});
-  const auto la = ReadAllLines(a.out_fd);
-  const auto lb = ReadAllLines(b.out_fd);
+  // Both open the database and say R; then both are let go at once, so that a slow start
+  // of one (a loaded machine) cannot let the other finish first and the two never overlap.
+  std::string ra, rb;
+  ASSERT_TRUE(WaitForLines(a.out_fd, &ra, 1, 20000)) << ra;
+  ASSERT_TRUE(WaitForLines(b.out_fd, &rb, 1, 20000)) << rb;
+  ASSERT_EQ(ra, "R\n");
+  ASSERT_EQ(rb, "R\n");
+  ASSERT_EQ(::write(a.in_fd, "g", 1), 1);
+  ASSERT_EQ(::write(b.in_fd, "g", 1), 1);
+  ::close(a.in_fd);
+  ::close(b.in_fd);
+  const auto la = ReadAllLines(a.out_fd, ra);
+  const auto lb = ReadAllLines(b.out_fd, rb);
   int sa = 0, sb = 0;
   ::waitpid(a.pid, &sa, 0);
   ::waitpid(b.pid, &sb, 0);
