@@ -27,9 +27,11 @@ target_compile_definitions(exotune_test_console_link PRIVATE
   EXOTUNE_LINK_DAEMON="$<TARGET_FILE:exotune-controller>"
   EXOTUNE_LINK_CLIENT="$<TARGET_FILE:exotune_link_test_client>")
 add_dependencies(exotune_test_console_link exotune-controller)
+# One label: PROPERTIES is a flat list, so "integration;e2e" would split there and every
+# property after it (the PKI fixture, the timeout, DDS pinned to lo) was silently lost.
 gtest_discover_tests(exotune_test_console_link TEST_PREFIX "e2e."
   DISCOVERY_TIMEOUT 60
-  PROPERTIES LABELS "integration;e2e" FIXTURES_REQUIRED link_pki TIMEOUT 120
+  PROPERTIES LABELS e2e FIXTURES_REQUIRED link_pki TIMEOUT 120
   ENVIRONMENT "${EXOTUNE_DDS_LOOPBACK_ENV}")
 
 # ./exotune demo's job in a scratch data directory: offscreen to the end, and Ctrl-C on
