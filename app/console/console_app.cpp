@@ -194,6 +194,16 @@ void ConsoleApp::Update(double now_s) {
   }
   d.calibration = st.calibration;
   d.calibration_text = st.calibration_text;
+  if (st.controlled_by != d.controlled_by) {
+    if (!st.controlled_by.empty())
+      Event("device",
+            "controlled by another console (" + st.controlled_by +
+                "): only Stop and the e-stop are taken from here until it is gone",
+            LogEntry::Level::kWarning);
+    else if (d.state != ui::DeviceState::kDisconnected)
+      Event("device", "no other console controls the device now", LogEntry::Level::kInfo);
+    d.controlled_by = st.controlled_by;
+  }
   d.sim_activities = device_.SimActivities();
 
   if (st.fault != last_fault_) {
@@ -730,6 +740,7 @@ std::optional<double> ConsoleApp::Query(std::string_view n) const {
   if (n == "state") return static_cast<double>(m.device.state);
   if (n == "fault") return static_cast<double>(m.device.fault);
   if (n == "calibration") return static_cast<double>(m.device.calibration);
+  if (n == "controlled_elsewhere") return m.device.controlled_by.empty() ? 0.0 : 1.0;
   if (n == "draft_changes") return m.params.DraftChanges();
   if (n == "applied_version") return m.params.applied_version;
   if (n == "apply_state") return static_cast<double>(m.params.apply.state);

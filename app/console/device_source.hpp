@@ -33,6 +33,9 @@ struct DeviceStatus {
   double t_s = 0.0;  // device time of this status
   ui::DeviceView::Calibration calibration = ui::DeviceView::Calibration::kNone;
   std::string calibration_text;
+  // Another console controls the device (its console id; "" when this one does or none
+  // is present): from here only Stop and the e-stop are taken.
+  std::string controlled_by;
 };
 
 struct DeviceCommand {

@@ -321,6 +321,9 @@ void LinkDeviceSource::Poll(double /*now_s*/, std::vector<ui::TelemetrySample>* 
   st.calibration =
       static_cast<ui::DeviceView::Calibration>(std::min<int>(d->status.calibration, 3));
   st.calibration_text = d->status.calibration_text.str();
+  if (d->alive && d->status.console_present &&
+      d->status.controlling_console.view() != client_->console_id())
+    st.controlled_by = d->status.controlling_console.str();
   if (st.calibration == ui::DeviceView::Calibration::kDone) {
     char b[96];
     std::snprintf(b, sizeof b, "; offsets L %.1f°, R %.1f°, torso %.1f°",

@@ -117,6 +117,52 @@ TEST(ConsoleOverLink, ADeviceThatVanishesMidApplyLeavesTheDraftAndSaysSo) {
       << "the device shows as lost";
 }
 
+// Two consoles on one device: while another console controls it, this one says so in its
+// device bar, its Start is refused with the reason in the log, and its STOP still acts.
+// Once the other console is gone, this one's next command takes control.
+TEST(ConsoleOverLink, WhileAnotherConsoleControlsTheDeviceOnlyStopActsFromHere) {
+  Rig r(171, "exo-c4");
+  ASSERT_TRUE(r.found);
+  const auto& m = r.app->model();
+  ASSERT_TRUE(r.RunUntil([&] { return m.device.state == ui::DeviceState::kIdle; }, 5.0));
+  EXPECT_EQ(r.app->Query("controlled_elsewhere"), 0.0);
+  auto other = std::make_unique<link::LinkClient>([] {
+    link::ClientOptions o;
+    o.link = Secured(171, "console");
+    o.command_timeout = milliseconds(5000);
+    return o;
+  }());
+  ASSERT_TRUE(other->WaitFor(
+      "exo-c4", [](const link::DeviceInfo& d) { return d.alive; }, milliseconds(10000)));
+  ASSERT_TRUE(other->Start("exo-c4").accepted());
+  ASSERT_TRUE(r.RunUntil([&] { return !m.device.controlled_by.empty(); }, 5.0));
+  EXPECT_EQ(m.device.controlled_by, other->console_id());
+  EXPECT_EQ(r.app->Query("controlled_elsewhere"), 1.0);
+  auto logged = [&](const std::string& what) {
+    for (const auto& e : m.log)
+      if (e.text.find(what) != std::string::npos) return true;
+    return false;
+  };
+  EXPECT_TRUE(logged("controlled by another console (" + other->console_id()));
+
+  // This console's level change is refused, with why; its STOP is taken.
+  r.Do(in::SetLoaTarget{0.3, 0.1});
+  EXPECT_TRUE(
+      r.RunUntil([&] { return logged("the device is controlled by " + other->console_id()); }, 5.0))
+      << "the refusal and its reason are in the log";
+  r.Do(in::EStop{});
+  EXPECT_TRUE(r.RunUntil([&] { return m.device.state == ui::DeviceState::kEstop; }, 5.0))
+      << "STOP acts from any console";
+
+  // The other console closes: control is free, and this console's clear takes it.
+  other.reset();
+  ASSERT_TRUE(r.RunUntil([&] { return m.device.controlled_by.empty(); }, 5.0));
+  EXPECT_EQ(r.app->Query("controlled_elsewhere"), 0.0);
+  r.Do(in::ClearFault{});
+  EXPECT_TRUE(r.RunUntil([&] { return m.device.state == ui::DeviceState::kIdle; }, 5.0))
+      << "this console controls the device now";
+}
+
 // Issue 4: the daemon's simulator sends its truth, and the console shows the biological
 // moment (normative - exo) as a simulated trace with the positive work it saves.
 TEST(ConsoleOverLink, SimulatedDaemonsBiologicalMomentReachesTheTraces) {

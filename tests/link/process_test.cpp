@@ -450,6 +450,67 @@ TEST(LateJoiner, SeesTheStatusAndTheAppliedSetAtOnce) {
   EXPECT_EQ(d.status.state, DeviceState::kAssisting);
 }
 
+// One console controls the device at a time: the one whose command was last accepted,
+// while it is there. Another console is refused (controlled_elsewhere, naming the
+// controller) except for stop and e-stop, which anyone at the bench may send and which do
+// not take control; once the controlling console is gone, the other's next command takes
+// control.
+TEST(Control, AnotherConsoleMayOnlyStopUntilTheControllingOneIsGone) {
+  constexpr int kDomain = 74;
+  auto dev = StartDevice(kDomain, "exo");
+  Proc first(ClientArgs(kDomain));
+  const std::string ready = first.WaitLine("READY", ms(10000));
+  ASSERT_EQ(ready.rfind("READY", 0), 0u) << first.Stderr();
+  const std::string first_id = Field(ready, "console_id");
+  ASSERT_FALSE(first_id.empty()) << ready;
+  ASSERT_EQ(first.Ask("wait-alive exo 10000").rfind("ok", 0), 0u);
+  ASSERT_EQ(Field(first.Ask("send exo start timeout=5000"), "result"), "accepted");
+
+  auto second = Console(kDomain);
+  ASSERT_TRUE(Alive(*second, "exo"));
+  ASSERT_NE(second->console_id(), first_id);
+  auto controlled_by = [&](const std::string& id) {
+    return second->WaitFor(
+        "exo",
+        [&](const DeviceInfo& d) {
+          return d.status.console_present && d.status.controlling_console.view() == id;
+        },
+        kDiscover);
+  };
+  ASSERT_TRUE(controlled_by(first_id));
+  const Outcome loa = second->SetLoa("exo", 0.5, 0.1);
+  ASSERT_EQ(loa.status, Outcome::Status::kAcked);
+  EXPECT_EQ(loa.ack.reason, Reason::kControlledElsewhere) << loa.ack.text;
+  EXPECT_NE(loa.ack.text.find(first_id), std::string::npos) << loa.ack.text;
+  EXPECT_EQ(second->Start("exo").ack.reason, Reason::kControlledElsewhere);
+  ParamSet p = ParamSet::Defaults();
+  p[ParamId::kDescentLambda] = 0.5;
+  EXPECT_EQ(second->SetParams("exo", p, 1).ack.reason, Reason::kControlledElsewhere);
+  EXPECT_EQ(second->SetParticipant("exo", "P-2", 70).ack.reason, Reason::kControlledElsewhere);
+
+  // Its stop and e-stop are taken; control stays with the first console.
+  EXPECT_TRUE(second->Stop("exo").accepted());
+  EXPECT_EQ(Field(first.Ask("send exo loa target=0.2 rate=0.1 timeout=5000"), "result"),
+            "accepted");
+  EXPECT_TRUE(second->Estop("exo").accepted());
+  ASSERT_TRUE(second->WaitFor(
+      "exo", [](const DeviceInfo& d) { return d.status.state == DeviceState::kFaulted; },
+      ms(3000)));
+  EXPECT_EQ(second->ClearFault("exo").ack.reason, Reason::kControlledElsewhere)
+      << "releasing a stop is the controlling console's";
+  EXPECT_EQ(Field(first.Ask("send exo clear timeout=5000"), "result"), "accepted");
+  ASSERT_TRUE(controlled_by(first_id));
+  EXPECT_EQ(StatusOf(*second, "exo").params_version, 1u) << "the refused set was not applied";
+
+  // The first console goes: the second's next command takes control.
+  first.Kill(SIGKILL);
+  ASSERT_TRUE(second->WaitFor(
+      "exo", [](const DeviceInfo& d) { return !d.status.console_present; }, ms(5000)));
+  const Outcome taken = second->SetLoa("exo", 0.3, 0.1);
+  EXPECT_TRUE(taken.accepted()) << ToString(taken.ack.reason) << ": " << taken.ack.text;
+  EXPECT_TRUE(controlled_by(second->console_id()));
+}
+
 TEST(Loss, DeviceKilledWithSigkillIsNoticedWithinOneSecond) {
   constexpr int kDomain = 69;
   auto dev = StartDevice(kDomain, "exo");

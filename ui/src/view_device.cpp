@@ -106,6 +106,16 @@ void DrawDeviceBar(const ConsoleModel& m, ViewState& vs, UiIntents& out) {
       std::snprintf(b, sizeof b, "no status for %.1f s", d.status_age_s);
       ColoredText(color::kFault, b);
     }
+    if (!d.controlled_by.empty()) {
+      ImGui::SameLine(0, 14);
+      const std::string b = "Controlled by " + d.controlled_by + ": only STOP acts from here";
+      ColoredText(color::kWarn, b.c_str());
+      if (ImGui::IsItemHovered())
+        ImGui::SetTooltip(
+            "Another console sent the device's last command and is still connected.\n"
+            "The device refuses this console's commands except Stop and the e-stop\n"
+            "until that console is closed or its link is lost.");
+    }
     if (d.simulated) {
       ImGui::SameLine(0, 14);
       Badge(d.source_label.empty() ? "LOCAL SIMULATION" : d.source_label, color::kSimBadge);

@@ -243,7 +243,26 @@ struct LinkServer::Impl {
       Count(a);
       return;
     }
-    TouchController(c.console_id, pub);
+    // One console controls the device at a time: the one that sent the last accepted
+    // command, while its writer is alive. Another console's stop and e-stop are always
+    // taken (anyone at the bench may stop the device) but do not take control; anything
+    // else from it is refused until the controlling console is gone.
+    const bool stop_or_estop = c.kind == CommandKind::kEstop || c.kind == CommandKind::kStop;
+    std::string controller;
+    {
+      std::lock_guard lock(mu);
+      if (console_present && controlling_console != c.console_id) controller = controlling_console;
+    }
+    if (!controller.empty() && !stop_or_estop) {
+      const Ack a = MakeAck(c, AckResult::kRejected, Reason::kControlledElsewhere,
+                            "the device is controlled by " + controller +
+                                "; from another console only stop and e-stop are taken until "
+                                "that console is gone; not applied");
+      SendAck(a);
+      Count(a);
+      return;
+    }
+    if (controller.empty()) TouchController(c.console_id, pub);
     const std::string key = DedupeKey(c);
     {
       std::unique_lock lock(mu);

@@ -92,6 +92,8 @@ std::string_view ToString(Reason r) {
       return "fault_latched";
     case Reason::kNotReady:
       return "not_ready";
+    case Reason::kControlledElsewhere:
+      return "controlled_elsewhere";
     case Reason::kRateLimited:
       return "rate_limited";
     case Reason::kBusy:

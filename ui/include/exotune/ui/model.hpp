@@ -192,6 +192,9 @@ struct DeviceView {
   enum class Calibration : std::uint8_t { kNone, kRunning, kDone, kRefused };
   Calibration calibration = Calibration::kNone;
   std::string calibration_text;  // what the device did, or why it refused
+  // Another console controls the device (its id), "" when this one does or none does:
+  // the device takes only Stop and the e-stop from here until that console is gone.
+  std::string controlled_by;
   // Local simulation only: the activity being played, and the ones available.
   std::string sim_activity;
   std::vector<std::string> sim_activities;

@@ -94,6 +94,7 @@ enum class Reason : std::uint16_t {
   kRefusedWhileAssisting = 30,
   kFaultLatched = 31,
   kNotReady = 32,
+  kControlledElsewhere = 33,  // another console controls the device (stop, e-stop still taken)
   kRateLimited = 50,
   kBusy = 51,
   kLoaRateClamped = 70,
