@@ -45,9 +45,9 @@ nlohmann::json ReadJson(const std::string& path) {
 TEST(Daemon, SimRunForADurationExitsZeroAndWritesStatistics) {
   const std::string dir = TempDir();
   // A loop stall on a loaded machine must not latch the overrun fault (its own tests).
-  const auto r = exotune::test::Run({kExe, "--sim", "--duration", "2", "--stats-json",
-                                     dir + "/stats.json", "--start", "--loa", "0.2",
-                                     "--overrun-fault-ms", "500"});
+  const auto r =
+      exotune::test::Run({kExe, "--sim", "--duration", "2", "--stats-json", dir + "/stats.json",
+                          "--start", "--loa", "0.2", "--overrun-fault-ms", "500"});
   ASSERT_EQ(r.status, 0) << r.err;
   const auto j = ReadJson(dir + "/stats.json");
   EXPECT_EQ(j["rate_hz"], 250.0);
@@ -671,15 +671,15 @@ TEST(Daemon, RecordedInputsReplayTheLimitCodeOfALevelRequestTheLawClamped) {
 TEST(Daemon, RecordedInputsReplayBitForBitThroughADeviceFaultAndItsClear) {
   const std::string dir = TempDir();
   Write(dir + "/sc.txt", "seed 4\nstand 1\nwalk natural 10\nat 3 can_reply_loss right 0.3\n");
-  const int rc =
-      RunWithCommands(dir,
-                      {"--sim", "--scenario", dir + "/sc.txt", "--start", "--loa", "0.5",
-                       "--duration", "7", "--commands", "--record-inputs", dir + "/log.csv",
-                       "--stats-json", dir + "/stats.json", "--overrun-fault-ms", "500"},
-                      // The clear once the fault is latched (a slow start-up must not let
-                      // it come first) and the replies are back; a clear restarts from
-                      // level 0 (it never jumps back): ask for one again.
-                      {{0, "wait fault=41"}, {1000, "clear"}, {700, "start"}, {100, "loa 0.5 0.1"}});
+  const int rc = RunWithCommands(
+      dir,
+      {"--sim", "--scenario", dir + "/sc.txt", "--start", "--loa", "0.5", "--duration", "7",
+       "--commands", "--record-inputs", dir + "/log.csv", "--stats-json", dir + "/stats.json",
+       "--overrun-fault-ms", "500"},
+      // The clear once the fault is latched (a slow start-up must not let
+      // it come first) and the replies are back; a clear restarts from
+      // level 0 (it never jumps back): ask for one again.
+      {{0, "wait fault=41"}, {1000, "clear"}, {700, "start"}, {100, "loa 0.5 0.1"}});
   ASSERT_EQ(rc, 0) << ReadAll(dir + "/cmd.err");
   const std::string replies = ReadAll(dir + "/cmd.out");
   ASSERT_NE(replies.find("clear: accepted"), std::string::npos) << replies;
