@@ -243,10 +243,10 @@ struct LinkServer::Impl {
       Count(a);
       return;
     }
-    // One console controls the device at a time: the one that sent the last accepted
-    // command, while its writer is alive. Another console's stop and e-stop are always
-    // taken (anyone at the bench may stop the device) but do not take control; anything
-    // else from it is refused until the controlling console is gone.
+    // One console controls the device at a time: the one that last commanded it (any
+    // command not refused here), while its writer is alive. Another console's stop and
+    // e-stop are always taken (anyone at the bench may stop the device) but do not take
+    // control; anything else from it is refused until the controlling console is gone.
     const bool stop_or_estop = c.kind == CommandKind::kEstop || c.kind == CommandKind::kStop;
     std::string controller;
     {
