@@ -108,13 +108,13 @@ void DrawDeviceBar(const ConsoleModel& m, ViewState& vs, UiIntents& out) {
     }
     if (!d.controlled_by.empty()) {
       ImGui::SameLine(0, 14);
-      const std::string b = "Controlled by " + d.controlled_by + ": only STOP acts from here";
-      ColoredText(color::kWarn, b.c_str());
+      ColoredText(color::kWarn, "Another console has control (STOP only)");
       if (ImGui::IsItemHovered())
         ImGui::SetTooltip(
-            "Another console sent the device's last command and is still connected.\n"
+            "%s last commanded the device and is still connected.\n"
             "The device refuses this console's commands except Stop and the e-stop\n"
-            "until that console is closed or its link is lost.");
+            "until that console is closed or its link is lost.",
+            d.controlled_by.c_str());
     }
     if (d.simulated) {
       ImGui::SameLine(0, 14);
